@@ -1,0 +1,116 @@
+//! Atomic file output: write beside the target, flush to disk, then rename over it.
+
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// Why an output file could not be written.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum WriteError {
+    /// The file exists and overwriting was not asked for.
+    #[error("{path} already exists (pass --force / overwrite to replace it)")]
+    AlreadyExists {
+        /// The target path.
+        path: PathBuf,
+    },
+    /// The directory the file should go in does not exist.
+    #[error("the directory of {path} does not exist")]
+    MissingDirectory {
+        /// The target path.
+        path: PathBuf,
+    },
+    /// The operating system refused (permissions, disk full, ...).
+    #[error("could not write {path}: {source}")]
+    Io {
+        /// The path being written.
+        path: PathBuf,
+        /// What the operating system said.
+        source: std::io::Error,
+    },
+}
+
+/// Distinguishes temporary files of concurrent writers within one process.
+static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
+
+/// Writes `bytes` to `path` so that readers see either the old file or the complete new one.
+///
+/// The data goes to a hidden temporary file in the same directory (so the final rename stays on
+/// one file system and is atomic), is synced, and is renamed over `path`. On any error the
+/// temporary file is removed. With `overwrite == false` an existing `path` is an error.
+pub fn write_atomic(path: &Path, bytes: &[u8], overwrite: bool) -> Result<(), WriteError> {
+    let io_error = |source| WriteError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    if !overwrite && path.exists() {
+        return Err(WriteError::AlreadyExists {
+            path: path.to_path_buf(),
+        });
+    }
+    let directory = match path.parent() {
+        Some(d) if d.as_os_str().is_empty() => Path::new("."),
+        Some(d) => d,
+        None => Path::new("."),
+    };
+    if !directory.is_dir() {
+        return Err(WriteError::MissingDirectory {
+            path: path.to_path_buf(),
+        });
+    }
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "output".into());
+    let temp = directory.join(format!(
+        ".{name}.{}-{}.tmp",
+        std::process::id(),
+        TEMP_COUNTER.fetch_add(1, Ordering::Relaxed)
+    ));
+    let result = (|| {
+        let mut file = fs::File::create(&temp)?;
+        file.write_all(bytes)?;
+        file.sync_all()?;
+        fs::rename(&temp, path)
+    })();
+    if let Err(source) = result {
+        // Best effort: the temporary file may not even exist.
+        let _ = fs::remove_file(&temp);
+        return Err(io_error(source));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn writes_replaces_and_refuses_as_asked() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("out.txt");
+        write_atomic(&path, b"one", false).unwrap();
+        assert_eq!(fs::read(&path).unwrap(), b"one");
+        assert!(matches!(
+            write_atomic(&path, b"two", false),
+            Err(WriteError::AlreadyExists { .. })
+        ));
+        write_atomic(&path, b"two", true).unwrap();
+        assert_eq!(fs::read(&path).unwrap(), b"two");
+        // No temporary file is left behind.
+        assert_eq!(fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+
+    #[test]
+    fn a_missing_directory_is_an_error_and_leaves_nothing() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("nope").join("out.txt");
+        assert!(matches!(
+            write_atomic(&path, b"x", false),
+            Err(WriteError::MissingDirectory { .. })
+        ));
+        assert_eq!(fs::read_dir(dir.path()).unwrap().count(), 0);
+    }
+}

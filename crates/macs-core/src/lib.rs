@@ -1,0 +1,16 @@
+//! The MACS model: rotations, the articulated hand, object geometry and nearest-point queries,
+//! and (in later layers) diffusion and the networks.
+//!
+//! Everything here is deterministic and free of global state. Geometry is `f64` so that analytic
+//! Jacobians and exact nearest-point queries can be checked to tight tolerances; the networks
+//! will work in `f32`.
+#![warn(missing_docs)]
+
+pub mod bvh;
+pub mod export;
+pub mod hand;
+pub mod mesh;
+pub mod object;
+pub mod rotation;
+
+pub use glam;

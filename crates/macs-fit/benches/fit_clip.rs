@@ -1,0 +1,116 @@
+//! Fitting a 120-frame two-hand clip: both hands hold an object from its sides while it is
+//! lifted and turned, with millimetre noise on the keypoints so every frame has work to do.
+//! Against the default sphere (target ≤ 100 ms) and a 10k-triangle cylinder (≤ 250 ms).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::sync::Arc;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use macs_core::glam::{DQuat, DVec3};
+use macs_core::hand::{HandModel, HandParams, HandPose, HandShape, HandTemplate, Side};
+use macs_core::object::{Object, SurfaceQuery, shapes};
+use macs_core::rotation::RigidTransform;
+use macs_fit::{FitConfig, SequenceTargets, fit_sequence};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+const FRAMES: usize = 120;
+
+fn holding_pose() -> HandPose {
+    let mut pose = HandPose::REST;
+    for (name, degrees) in [
+        ("index_mcp_flexion", 30.0),
+        ("middle_mcp_flexion", 30.0),
+        ("ring_mcp_flexion", 30.0),
+        ("pinky_mcp_flexion", 30.0),
+        ("index_pip_flexion", 30.0),
+        ("middle_pip_flexion", 30.0),
+        ("ring_pip_flexion", 30.0),
+        ("pinky_pip_flexion", 30.0),
+        ("thumb_cmc_abduction", 30.0),
+    ] {
+        if let Some(k) = HandPose::index_of(name) {
+            pose.set_angle_clamped(k, f64::to_radians(degrees));
+        }
+    }
+    pose
+}
+
+/// Hands on either side of an object of half-width `reach_m`, palms facing it, in the object's
+/// frame; the object then follows a lift with a quarter turn.
+fn build_clip(hands: &[HandModel; 2], object: &Object, reach_m: f64) -> SequenceTargets {
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let pose = holding_pose();
+    // Hand frame: palm faces −Z, so a quarter turn about Y points the right palm at −X.
+    let grips: [HandParams; 2] = [
+        HandParams {
+            translation: DVec3::new(-(reach_m + 0.022), -0.05, 0.0),
+            rotation: DQuat::from_rotation_y(-std::f64::consts::FRAC_PI_2),
+            pose,
+        },
+        HandParams {
+            translation: DVec3::new(reach_m + 0.022, -0.05, 0.0),
+            rotation: DQuat::from_rotation_y(std::f64::consts::FRAC_PI_2),
+            pose,
+        },
+    ];
+    let contacts: [Vec<f32>; 2] = [0, 1].map(|h| {
+        hands[h]
+            .pose(&grips[h])
+            .vertices()
+            .iter()
+            .map(|v| if object.surface().local_distance(*v) < 0.004 { 0.9 } else { 0.0 })
+            .collect()
+    });
+    let mut targets = SequenceTargets::default();
+    for frame in 0..FRAMES {
+        let phase = frame as f64 / (FRAMES - 1) as f64;
+        let object_pose = RigidTransform {
+            translation: DVec3::new(0.0, 1.0 + 0.3 * (std::f64::consts::PI * phase).sin(), -0.35),
+            rotation: DQuat::from_rotation_z(0.5 * std::f64::consts::PI * phase),
+        };
+        let keypoints = [0, 1].map(|h| {
+            let mut k = hands[h].pose(&grips[h]).skeleton().keypoints();
+            for p in &mut k {
+                let noise = DVec3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+                *p = object_pose.transform_point(*p) + noise * 1e-3;
+            }
+            k
+        });
+        targets.keypoints.push(keypoints);
+        targets.contact_probabilities.push(contacts.clone());
+        targets.object_poses.push(object_pose);
+    }
+    targets
+}
+
+fn bench_fit(c: &mut Criterion) {
+    let template = Arc::new(HandTemplate::procedural());
+    let hands = Side::BOTH.map(|side| HandModel::new(template.clone(), side, HandShape::CANONICAL).unwrap());
+    let sphere = Object::sphere(0.1, 2.0).unwrap();
+    let cylinder = Object::from_mesh("cylinder", shapes::cylinder(0.08, 0.2, 2500).unwrap(), 2.0).unwrap();
+    let config = FitConfig::default();
+    let mut group = c.benchmark_group("fit_sequence_120_frames");
+    group.sample_size(10);
+    for (name, object, reach) in [("sphere_1280_tris", &sphere, 0.1), ("cylinder_10k_tris", &cylinder, 0.08)] {
+        let targets = build_clip(&hands, object, reach);
+        let fitted = fit_sequence(&hands, Some(object), &targets, &config).unwrap();
+        let frames = fitted.len() as f64 * 2.0;
+        let iterations: f64 = fitted.iter().flat_map(|f| f.diagnostics.iter()).map(|d| d.iterations as f64).sum();
+        let keypoint: f64 = fitted.iter().flat_map(|f| f.diagnostics.iter()).map(|d| d.keypoint_error_mm).sum();
+        let contact: f64 = fitted.iter().flat_map(|f| f.diagnostics.iter()).map(|d| d.contact_distance_mm).sum();
+        let penetration = fitted.iter().flat_map(|f| f.diagnostics.iter()).map(|d| d.max_penetration_mm).fold(0.0, f64::max);
+        eprintln!(
+            "{name}: {:.1} cost evaluations per hand-frame, keypoint error {:.2} mm, contact distance {:.2} mm, max penetration {:.2} mm",
+            iterations / frames,
+            keypoint / frames,
+            contact / frames,
+            penetration
+        );
+        group.bench_function(name, |b| b.iter(|| fit_sequence(&hands, Some(object), &targets, &config).unwrap()));
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench_fit);
+criterion_main!(benches);

@@ -1,0 +1,72 @@
+//! Weights and solver settings of the fit (paper Eq. 15, defaults from its supplementary).
+
+/// Weights of the terms of Eq. 15.
+///
+/// Distances enter the cost in **millimetres**: with the paper's weights, metres would let the
+/// pose prior (radians², weight 0.001) outweigh a centimetre of keypoint error, while
+/// millimetres leave it the weak tie-breaker it is meant to be — it only decides the angles
+/// that keypoints and contacts cannot see (such as the thumb's roll when the thumb is straight).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
+pub struct FitWeights {
+    /// λ_data: squared keypoint error (mm²).
+    pub data: f64,
+    /// λ_touch: squared distance of contact vertices to the surface (mm²) plus the normal term.
+    pub touch: f64,
+    /// Weight of the normal part of L_touch relative to its distance part. The normal residual
+    /// is `1 + cos(n_hand, n_object)`: zero when the hand's outward normal points straight into
+    /// the object, which is how a palm or finger pad lies flat on a surface.
+    pub touch_normal: f64,
+    /// λ_col: squared penetration depth of vertices inside the object (mm²).
+    pub collision: f64,
+    /// λ_prior: squared joint angles (rad²).
+    pub prior: f64,
+    /// Temporal smoothness: squared change of the parameters from the previous frame's solution
+    /// (translation in mm, rotation and angles in rad). Zero (off) by default, as in the paper.
+    pub smoothness: f64,
+}
+
+impl Default for FitWeights {
+    fn default() -> Self {
+        Self {
+            data: 1.0,
+            touch: 0.7,
+            touch_normal: 1.0,
+            collision: 0.8,
+            prior: 0.001,
+            smoothness: 0.0,
+        }
+    }
+}
+
+/// Everything that controls a fit.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
+pub struct FitConfig {
+    /// Term weights.
+    pub weights: FitWeights,
+    /// A vertex is a requested contact when its contact probability exceeds this (paper: 0.5).
+    pub contact_threshold: f32,
+    /// Most Levenberg–Marquardt iterations per frame and hand.
+    pub max_iterations: usize,
+    /// Stop when an accepted step lowers the cost by less than this fraction.
+    pub relative_tolerance: f64,
+    /// Initial Marquardt damping.
+    pub initial_damping: f64,
+    /// Standard deviation (frames) of the Gaussian temporal smoothing of vertices after the
+    /// fit; the paper uses 3 for objects other than the training spheres. `None` = off.
+    pub smoothing_sigma_frames: Option<f64>,
+}
+
+impl Default for FitConfig {
+    fn default() -> Self {
+        Self {
+            weights: FitWeights::default(),
+            contact_threshold: 0.5,
+            max_iterations: 12,
+            relative_tolerance: 1e-4,
+            initial_damping: 1e-3,
+            smoothing_sigma_frames: None,
+        }
+    }
+}

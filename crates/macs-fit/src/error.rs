@@ -1,0 +1,57 @@
+//! Why a fit was refused.
+
+/// Bad input to [`crate::fit_sequence`]. The fitter checks everything up front, so a fit that
+/// starts never produces NaN.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum FitError {
+    /// The clip has no frames.
+    #[error("the sequence has no frames")]
+    EmptySequence,
+    /// A per-frame input has another length than the keypoints.
+    #[error("{what}: expected {expected} frames (one per keypoint frame), got {got}")]
+    FrameCountMismatch {
+        /// Which input.
+        what: &'static str,
+        /// Number of keypoint frames.
+        expected: usize,
+        /// Its length.
+        got: usize,
+    },
+    /// A target keypoint is NaN or infinite.
+    #[error("frame {frame}, hand {hand}: keypoint {keypoint} is not finite")]
+    NonFiniteKeypoint {
+        /// Frame index.
+        frame: usize,
+        /// 0 = left, 1 = right.
+        hand: usize,
+        /// Keypoint index (MediaPipe order).
+        keypoint: usize,
+    },
+    /// Contact probabilities do not cover the hand's vertices.
+    #[error("frame {frame}, hand {hand}: {got} contact probabilities for {expected} vertices")]
+    VertexCountMismatch {
+        /// Frame index.
+        frame: usize,
+        /// 0 = left, 1 = right.
+        hand: usize,
+        /// The hand's vertex count.
+        expected: usize,
+        /// Probabilities given.
+        got: usize,
+    },
+    /// A contact probability is NaN or infinite.
+    #[error("frame {frame}, hand {hand}: a contact probability is not finite")]
+    NonFiniteProbability {
+        /// Frame index.
+        frame: usize,
+        /// 0 = left, 1 = right.
+        hand: usize,
+    },
+    /// An object pose is NaN, infinite or has a zero quaternion.
+    #[error("frame {frame}: the object pose is not a finite rigid transform")]
+    NonFiniteObjectPose {
+        /// Frame index.
+        frame: usize,
+    },
+}

@@ -1,0 +1,217 @@
+//! One hand in one frame: the cost of Eq. 15 as normal equations, and its Levenberg–Marquardt
+//! minimisation.
+
+use glam::DVec3;
+use macs_core::hand::{FIRST_ANGLE, HandModel, HandParams, KEYPOINT_COUNT, PARAM_COUNT};
+use macs_core::object::{Object, SurfaceQuery};
+use macs_core::rotation::RigidTransform;
+
+use crate::config::FitConfig;
+use crate::normal_equations::NormalEquations;
+
+/// Squared millimetres per squared metre: distances enter the cost in mm (see [`crate::FitWeights`]).
+const MM2_PER_M2: f64 = 1e6;
+
+/// How one hand's fit of one frame went.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct FrameDiagnostics {
+    /// Mean distance between the model's keypoints and the targets, in mm.
+    pub keypoint_error_mm: f64,
+    /// Deepest penetration of a hand vertex into the object, in mm (0 when none).
+    pub max_penetration_mm: f64,
+    /// Mean distance of the requested contact vertices to the surface, in mm (0 when none were
+    /// requested).
+    pub contact_distance_mm: f64,
+    /// Cost evaluations spent (accepted and rejected steps).
+    pub iterations: usize,
+    /// Final value of the cost of Eq. 15 (distances in mm).
+    pub cost: f64,
+}
+
+/// The object as one frame sees it.
+#[derive(Debug, Clone, Copy)]
+pub struct PlacedObject<'a> {
+    /// The object.
+    pub object: &'a Object,
+    /// Its pose in this frame.
+    pub pose: RigidTransform,
+}
+
+/// Everything that defines one hand's problem in one frame.
+#[derive(Debug, Clone, Copy)]
+pub struct FrameProblem<'a> {
+    /// The hand.
+    pub model: &'a HandModel,
+    /// Target keypoints (MediaPipe order, metres).
+    pub targets: &'a [DVec3; KEYPOINT_COUNT],
+    /// Vertices that should touch the object.
+    pub contacts: &'a [u32],
+    /// The object, if any.
+    pub object: Option<PlacedObject<'a>>,
+    /// The previous frame's solution, for the optional smoothness term.
+    pub previous: Option<&'a HandParams>,
+    /// Weights and solver settings.
+    pub config: &'a FitConfig,
+}
+
+/// The cost at one parameter vector, with its normal equations and what the diagnostics need.
+struct Evaluation {
+    equations: NormalEquations,
+    keypoint_error_mm: f64,
+    max_penetration_mm: f64,
+    contact_distance_mm: f64,
+}
+
+impl FrameProblem<'_> {
+    /// Minimises the cost from `start`; never returns non-finite parameters.
+    pub fn solve(&self, start: HandParams) -> (HandParams, FrameDiagnostics) {
+        let mut params = start;
+        let mut current = self.evaluate(&params);
+        let mut damping = self.config.initial_damping;
+        let mut iterations = 1;
+        while iterations < self.config.max_iterations && current.equations.cost > 0.0 {
+            let Some(step) = current.equations.damped_step(damping) else {
+                damping *= 10.0;
+                iterations += 1;
+                continue;
+            };
+            let step: [f64; PARAM_COUNT] = step.into();
+            if step.iter().any(|s| !s.is_finite()) {
+                break;
+            }
+            let candidate = params.stepped(&step);
+            let trial = self.evaluate(&candidate);
+            iterations += 1;
+            if trial.equations.cost < current.equations.cost {
+                let decrease = (current.equations.cost - trial.equations.cost) / current.equations.cost;
+                params = candidate;
+                current = trial;
+                damping = (damping / 3.0).max(1e-9);
+                if decrease < self.config.relative_tolerance {
+                    break;
+                }
+            } else {
+                damping *= 4.0;
+                if damping > 1e8 {
+                    break;
+                }
+            }
+        }
+        let diagnostics = FrameDiagnostics {
+            keypoint_error_mm: current.keypoint_error_mm,
+            max_penetration_mm: current.max_penetration_mm,
+            contact_distance_mm: current.contact_distance_mm,
+            iterations,
+            cost: current.equations.cost,
+        };
+        (params, diagnostics)
+    }
+
+    fn evaluate(&self, params: &HandParams) -> Evaluation {
+        let weights = &self.config.weights;
+        let posed = self.model.pose(params);
+        let skeleton = posed.skeleton();
+        let mut equations = NormalEquations::default();
+
+        // L_data (Eq. 16).
+        let keypoints = skeleton.keypoints();
+        let jacobians = skeleton.keypoint_jacobians();
+        let mut keypoint_error_m = 0.0;
+        for ((keypoint, target), jacobian) in keypoints.iter().zip(self.targets).zip(&jacobians) {
+            let r = *keypoint - *target;
+            keypoint_error_m += r.length();
+            equations.add_point(weights.data * MM2_PER_M2, r, jacobian);
+        }
+
+        // L_prior (Eq. 19), and the optional smoothness tie to the previous frame.
+        for (k, angle) in params.pose.angles().iter().enumerate() {
+            equations.add_parameter(weights.prior, *angle, FIRST_ANGLE + k);
+        }
+        if let (Some(previous), true) = (self.previous, weights.smoothness > 0.0) {
+            let moved = params.translation - previous.translation;
+            let turned = (params.rotation * previous.rotation.inverse()).to_scaled_axis();
+            for axis in 0..3 {
+                equations.add_parameter(weights.smoothness * MM2_PER_M2, moved[axis], axis);
+                equations.add_parameter(weights.smoothness, turned[axis], 3 + axis);
+            }
+            for (k, (a, b)) in params.pose.angles().iter().zip(previous.pose.angles()).enumerate() {
+                equations.add_parameter(weights.smoothness, a - b, FIRST_ANGLE + k);
+            }
+        }
+
+        let mut max_penetration_m: f64 = 0.0;
+        let mut contact_distance_m = 0.0;
+        if let Some(placed) = self.object {
+            let surface = placed.object.surface();
+            // L_touch (Eq. 17): requested contacts onto the surface, normals facing into it.
+            for &v in self.contacts {
+                let v = v as usize;
+                let x = posed.vertex(v);
+                let hit = surface.project_point(&placed.pose, x);
+                contact_distance_m += hit.distance;
+                let jacobian = posed.vertex_jacobian(v);
+                equations.add_point(weights.touch * MM2_PER_M2, x - hit.point, &jacobian);
+                if weights.touch_normal > 0.0 {
+                    // |n + n̂|² = 2(1 + cos): half of it is the cosine term of Eq. 17.
+                    let normal = posed.vertex_normal(v);
+                    let normal_jacobian = posed.vertex_normal_jacobian(v);
+                    equations.add_point(
+                        0.5 * weights.touch * weights.touch_normal,
+                        normal + hit.normal,
+                        &normal_jacobian,
+                    );
+                }
+            }
+            // L_col (Eq. 18): every vertex inside the object back to the surface. A vertex
+            // outside the bounding sphere cannot be inside, which spares most queries.
+            let centre = placed.pose.transform_point(placed.object.centroid_m());
+            let reach = placed.object.size_m();
+            for v in 0..self.model.vertex_count() {
+                let x = posed.vertex(v);
+                if x.distance_squared(centre) > reach * reach {
+                    continue;
+                }
+                let hit = surface.project_point(&placed.pose, x);
+                if hit.is_inside {
+                    max_penetration_m = max_penetration_m.max(hit.distance);
+                    if weights.collision > 0.0 {
+                        let jacobian = posed.vertex_jacobian(v);
+                        equations.add_point(weights.collision * MM2_PER_M2, x - hit.point, &jacobian);
+                    }
+                }
+            }
+        }
+        let contact_count = self.contacts.len().max(1) as f64;
+        Evaluation {
+            equations,
+            keypoint_error_mm: 1e3 * keypoint_error_m / KEYPOINT_COUNT as f64,
+            max_penetration_mm: 1e3 * max_penetration_m,
+            contact_distance_mm: if self.object.is_some() {
+                1e3 * contact_distance_m / contact_count
+            } else {
+                0.0
+            },
+        }
+    }
+}
+
+/// A first guess for a frame without a previous solution: the rest hand placed by Procrustes on
+/// the palm keypoints (wrist, thumb CMC and the four knuckles), which move rigidly with the hand
+/// whatever the fingers do.
+pub fn initial_params(model: &HandModel, targets: &[DVec3; KEYPOINT_COUNT]) -> HandParams {
+    const PALM: [usize; 6] = [0, 1, 5, 9, 13, 17];
+    let rest = model.pose(&HandParams::default()).skeleton().keypoints();
+    let source: Vec<DVec3> = PALM.iter().map(|&k| rest[k]).collect();
+    let target: Vec<DVec3> = PALM.iter().map(|&k| targets[k]).collect();
+    match macs_core::rotation::procrustes(&source, &target) {
+        Ok(placement) => HandParams {
+            translation: placement.translation,
+            rotation: placement.rotation,
+            ..HandParams::default()
+        },
+        Err(_) => HandParams {
+            translation: targets[0],
+            ..HandParams::default()
+        },
+    }
+}

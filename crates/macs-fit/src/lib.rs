@@ -1,0 +1,24 @@
+//! Fitting articulated hands to keypoints and contacts against an object (paper Sec. 3.2,
+//! Eq. 15–19): per frame and hand, Levenberg–Marquardt on analytic Jacobians minimises
+//! λ_data·L_data + λ_touch·L_touch + λ_col·L_col + λ_prior·L_prior, with nearest points
+//! re-queried through the object's BVH at every iteration.
+//!
+//! The synthetic capture, which produces the training data by fitting hands to choreographed
+//! targets, will live beside it.
+#![warn(missing_docs)]
+
+mod config;
+mod error;
+mod frame;
+mod normal_equations;
+mod sequence;
+mod smoothing;
+
+pub use config::{FitConfig, FitWeights};
+pub use error::FitError;
+pub use frame::{FrameDiagnostics, FrameProblem, PlacedObject, initial_params};
+pub use normal_equations::{NormalEquations, ParamMatrix, ParamVector};
+pub use sequence::{FittedFrame, SequenceTargets, fit_sequence};
+pub use smoothing::smooth_sequence;
+
+pub use macs_core as core;

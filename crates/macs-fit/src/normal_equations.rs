@@ -1,0 +1,129 @@
+//! Gauss–Newton normal equations of one hand, accumulated residual by residual.
+//!
+//! The fitter never stores the Jacobian: every residual adds its outer product to `JᵀJ` and its
+//! gradient to `Jᵀr` at once, so memory stays fixed (29 × 29) however many vertices touch.
+
+use macs_core::hand::{PARAM_COUNT, PointJacobian};
+use nalgebra::{SMatrix, SVector};
+
+use glam::DVec3;
+
+/// A square matrix over the hand parameters.
+pub type ParamMatrix = SMatrix<f64, PARAM_COUNT, PARAM_COUNT>;
+/// A vector over the hand parameters.
+pub type ParamVector = SVector<f64, PARAM_COUNT>;
+
+/// `JᵀJ`, `Jᵀr` and the cost `Σ r²` of a set of weighted residuals.
+#[derive(Debug, Clone)]
+pub struct NormalEquations {
+    /// `Σ w JᵀJ`.
+    pub jtj: ParamMatrix,
+    /// `Σ w Jᵀr`.
+    pub jtr: ParamVector,
+    /// `Σ w r²`.
+    pub cost: f64,
+}
+
+impl Default for NormalEquations {
+    fn default() -> Self {
+        Self {
+            jtj: ParamMatrix::zeros(),
+            jtr: ParamVector::zeros(),
+            cost: 0.0,
+        }
+    }
+}
+
+impl NormalEquations {
+    /// Adds the 3-vector residual `r` with Jacobian `jacobian`, weighted by `weight`.
+    pub fn add_point(&mut self, weight: f64, r: DVec3, jacobian: &PointJacobian) {
+        // Only the non-zero columns matter: most angles do not move most points.
+        let mut active = [0usize; PARAM_COUNT];
+        let mut count = 0;
+        for (i, column) in jacobian.iter().enumerate() {
+            if *column != DVec3::ZERO {
+                active[count] = i;
+                count += 1;
+            }
+        }
+        let active = &active[..count];
+        for (a, &i) in active.iter().enumerate() {
+            let ci = jacobian[i];
+            self.jtr[i] += weight * ci.dot(r);
+            for &j in &active[a..] {
+                let value = weight * ci.dot(jacobian[j]);
+                self.jtj[(i, j)] += value;
+                if i != j {
+                    self.jtj[(j, i)] += value;
+                }
+            }
+        }
+        self.cost += weight * r.length_squared();
+    }
+
+    /// Adds the scalar residual `r` whose only non-zero derivative is 1 along parameter `i`.
+    pub fn add_parameter(&mut self, weight: f64, r: f64, i: usize) {
+        self.jtj[(i, i)] += weight;
+        self.jtr[i] += weight * r;
+        self.cost += weight * r * r;
+    }
+
+    /// The Levenberg–Marquardt step `−(JᵀJ + μ·D)⁻¹ Jᵀr`, with `D` the diagonal of `JᵀJ`
+    /// (floored, so parameters no residual sees stay put) — Marquardt's scaling makes the damping
+    /// indifferent to the mixed units of metres and radians. `None` when the system is singular.
+    pub fn damped_step(&self, mu: f64) -> Option<ParamVector> {
+        let mut system = self.jtj;
+        for i in 0..PARAM_COUNT {
+            system[(i, i)] += mu * self.jtj[(i, i)].max(1e-9);
+        }
+        system.cholesky().map(|c| -c.solve(&self.jtr))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn accumulates_like_an_explicit_jacobian() {
+        // Two point residuals and one parameter residual, checked against dense JᵀJ, Jᵀr.
+        let mut jacobian_a = [DVec3::ZERO; PARAM_COUNT];
+        jacobian_a[0] = DVec3::new(1.0, 2.0, 0.0);
+        jacobian_a[7] = DVec3::new(0.0, -1.0, 3.0);
+        let mut jacobian_b = [DVec3::ZERO; PARAM_COUNT];
+        jacobian_b[7] = DVec3::new(2.0, 0.5, 0.0);
+        let (ra, rb) = (DVec3::new(0.1, -0.2, 0.3), DVec3::new(1.0, 0.0, -1.0));
+        let mut equations = NormalEquations::default();
+        equations.add_point(2.0, ra, &jacobian_a);
+        equations.add_point(0.5, rb, &jacobian_b);
+        equations.add_parameter(3.0, 0.4, 7);
+
+        let mut dense = nalgebra::DMatrix::<f64>::zeros(7, PARAM_COUNT);
+        let mut residual = nalgebra::DVector::<f64>::zeros(7);
+        let mut weights = nalgebra::DVector::<f64>::zeros(7);
+        for (block, (w, r, jacobian)) in [(2.0, ra, jacobian_a), (0.5, rb, jacobian_b)].iter().enumerate() {
+            for axis in 0..3 {
+                let row = 3 * block + axis;
+                residual[row] = r[axis];
+                weights[row] = *w;
+                for (col, c) in jacobian.iter().enumerate() {
+                    dense[(row, col)] = c[axis];
+                }
+            }
+        }
+        dense[(6, 7)] = 1.0;
+        residual[6] = 0.4;
+        weights[6] = 3.0;
+        let weighted = nalgebra::DMatrix::from_diagonal(&weights);
+        let jtj = dense.transpose() * &weighted * &dense;
+        let jtr = dense.transpose() * &weighted * &residual;
+        for i in 0..PARAM_COUNT {
+            assert!((equations.jtr[i] - jtr[i]).abs() < 1e-12);
+            for j in 0..PARAM_COUNT {
+                assert!((equations.jtj[(i, j)] - jtj[(i, j)]).abs() < 1e-12);
+            }
+        }
+        let cost: f64 = residual.iter().zip(weights.iter()).map(|(r, w)| w * r * r).sum();
+        assert!((equations.cost - cost).abs() < 1e-12);
+    }
+}

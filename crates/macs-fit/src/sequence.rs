@@ -1,0 +1,185 @@
+//! Fitting a whole clip: both hands, every frame, warm-started from the frame before.
+
+use glam::DVec3;
+use macs_core::hand::{HandModel, HandParams, KEYPOINT_COUNT};
+use macs_core::object::Object;
+use macs_core::rotation::RigidTransform;
+
+use crate::config::FitConfig;
+use crate::error::FitError;
+use crate::frame::{FrameDiagnostics, FrameProblem, PlacedObject, initial_params};
+use crate::smoothing::smooth_sequence;
+
+/// What a clip should look like: per-frame keypoint targets of both hands (left first), per-vertex
+/// contact probabilities, and where the object is.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct SequenceTargets {
+    /// Keypoints per frame: `[left, right]`, MediaPipe order, metres.
+    pub keypoints: Vec<[[DVec3; KEYPOINT_COUNT]; 2]>,
+    /// Contact probability of every vertex per frame, `[left, right]`; empty for no contacts.
+    pub contact_probabilities: Vec<[Vec<f32>; 2]>,
+    /// The object's pose per frame; may be empty when no object is given.
+    pub object_poses: Vec<RigidTransform>,
+}
+
+/// One frame of a fitted clip.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FittedFrame {
+    /// Hand parameters, `[left, right]`.
+    pub params: [HandParams; 2],
+    /// Hand vertices in the world, `[left, right]` (temporally smoothed when asked for).
+    pub vertices: [Vec<DVec3>; 2],
+    /// How each hand's fit went.
+    pub diagnostics: [FrameDiagnostics; 2],
+}
+
+/// Fits both hands to every frame of a clip.
+///
+/// Each hand runs on its own thread (the two are independent); within a hand, frames run in
+/// order so that every frame starts from the previous frame's solution — a hand moves little in
+/// 1/30 s, so a warm start needs only a few iterations. A frame whose warm start ends far from
+/// its keypoints (a fast throw, say) is refitted from a fresh palm alignment and the better
+/// result kept. The result does not depend on the thread count. No global state: it can run on
+/// a game's thread.
+pub fn fit_sequence(
+    hands: &[HandModel; 2],
+    object: Option<&Object>,
+    targets: &SequenceTargets,
+    config: &FitConfig,
+) -> Result<Vec<FittedFrame>, FitError> {
+    validate(hands, object, targets)?;
+    let (left, right) = rayon::join(
+        || fit_hand(&hands[0], 0, object, targets, config),
+        || fit_hand(&hands[1], 1, object, targets, config),
+    );
+    let mut frames: Vec<FittedFrame> = left
+        .into_iter()
+        .zip(right)
+        .map(|((pl, dl), (pr, dr))| FittedFrame {
+            vertices: [hands[0].pose(&pl).vertices(), hands[1].pose(&pr).vertices()],
+            params: [pl, pr],
+            diagnostics: [dl, dr],
+        })
+        .collect();
+    if let Some(sigma) = config.smoothing_sigma_frames {
+        for hand in 0..2 {
+            let mut tracks: Vec<Vec<DVec3>> = frames.iter().map(|f| f.vertices[hand].clone()).collect();
+            smooth_sequence(&mut tracks, sigma);
+            for (frame, track) in frames.iter_mut().zip(tracks) {
+                frame.vertices[hand] = track;
+            }
+        }
+    }
+    Ok(frames)
+}
+
+/// Past this mean keypoint error (mm) a warm-started frame is retried from a fresh alignment.
+const RESTART_ERROR_MM: f64 = 15.0;
+
+fn fit_hand(
+    model: &HandModel,
+    hand: usize,
+    object: Option<&Object>,
+    targets: &SequenceTargets,
+    config: &FitConfig,
+) -> Vec<(HandParams, FrameDiagnostics)> {
+    let mut results: Vec<(HandParams, FrameDiagnostics)> = Vec::with_capacity(targets.keypoints.len());
+    for (frame, keypoints) in targets.keypoints.iter().enumerate() {
+        let frame_targets = &keypoints[hand];
+        let contacts: Vec<u32> = targets
+            .contact_probabilities
+            .get(frame)
+            .map(|p| {
+                p[hand]
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, &b)| b > config.contact_threshold)
+                    .map(|(v, _)| v as u32)
+                    .collect()
+            })
+            .unwrap_or_default();
+        let previous = results.last().map(|(p, _)| *p);
+        let problem = FrameProblem {
+            model,
+            targets: frame_targets,
+            contacts: &contacts,
+            object: object.map(|object| PlacedObject {
+                object,
+                pose: targets.object_poses[frame],
+            }),
+            previous: previous.as_ref(),
+            config,
+        };
+        let fresh = || problem.solve(initial_params(model, frame_targets));
+        let result = match previous {
+            None => fresh(),
+            Some(start) => {
+                let warm = problem.solve(start);
+                if warm.1.keypoint_error_mm > RESTART_ERROR_MM {
+                    let retry = fresh();
+                    if retry.1.cost < warm.1.cost { retry } else { warm }
+                } else {
+                    warm
+                }
+            }
+        };
+        results.push(result);
+    }
+    results
+}
+
+fn validate(hands: &[HandModel; 2], object: Option<&Object>, targets: &SequenceTargets) -> Result<(), FitError> {
+    let frames = targets.keypoints.len();
+    if frames == 0 {
+        return Err(FitError::EmptySequence);
+    }
+    for (frame, pair) in targets.keypoints.iter().enumerate() {
+        for (hand, keypoints) in pair.iter().enumerate() {
+            if let Some(keypoint) = keypoints.iter().position(|k| !k.is_finite()) {
+                return Err(FitError::NonFiniteKeypoint { frame, hand, keypoint });
+            }
+        }
+    }
+    if !targets.contact_probabilities.is_empty() {
+        if targets.contact_probabilities.len() != frames {
+            return Err(FitError::FrameCountMismatch {
+                what: "contact probabilities",
+                expected: frames,
+                got: targets.contact_probabilities.len(),
+            });
+        }
+        for (frame, pair) in targets.contact_probabilities.iter().enumerate() {
+            for (hand, probabilities) in pair.iter().enumerate() {
+                let expected = hands[hand].vertex_count();
+                if probabilities.len() != expected {
+                    return Err(FitError::VertexCountMismatch {
+                        frame,
+                        hand,
+                        expected,
+                        got: probabilities.len(),
+                    });
+                }
+                if probabilities.iter().any(|p| !p.is_finite()) {
+                    return Err(FitError::NonFiniteProbability { frame, hand });
+                }
+            }
+        }
+    }
+    if object.is_some() {
+        if targets.object_poses.len() != frames {
+            return Err(FitError::FrameCountMismatch {
+                what: "object poses",
+                expected: frames,
+                got: targets.object_poses.len(),
+            });
+        }
+        if let Some(frame) = targets
+            .object_poses
+            .iter()
+            .position(|p| !p.translation.is_finite() || !p.rotation.is_finite() || p.rotation.length() < 1e-9)
+        {
+            return Err(FitError::NonFiniteObjectPose { frame });
+        }
+    }
+    Ok(())
+}

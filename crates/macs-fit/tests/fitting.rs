@@ -1,0 +1,300 @@
+//! Scenario tests of the fitter: known poses recovered, contacts pulled onto a sphere, the
+//! paper's ablations (Table 2) pointing the right way, and bad inputs refused.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::sync::Arc;
+
+use macs_core::glam::{DQuat, DVec3};
+use macs_core::hand::{
+    DOFS, HandModel, HandParams, HandPose, HandShape, HandTemplate, KEYPOINT_COUNT, Side,
+};
+use macs_core::mesh::TriMesh;
+use macs_core::object::{Object, SurfaceQuery};
+use macs_core::rotation::RigidTransform;
+use macs_fit::{FitConfig, FitError, FittedFrame, SequenceTargets, fit_sequence};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+fn build_hands() -> [HandModel; 2] {
+    let template = Arc::new(HandTemplate::procedural());
+    Side::BOTH.map(|side| HandModel::new(template.clone(), side, HandShape::CANONICAL).unwrap())
+}
+
+fn random_pose(rng: &mut ChaCha8Rng) -> HandPose {
+    // Anywhere in the central 80 % of every range: a valid pose, not only comfortable ones.
+    HandPose::clamped(std::array::from_fn(|k| {
+        let (lo, hi) = (DOFS[k].min_rad, DOFS[k].max_rad);
+        let margin = 0.1 * (hi - lo);
+        rng.random_range(lo + margin..hi - margin)
+    }))
+}
+
+fn keypoints_of(model: &HandModel, params: &HandParams) -> [DVec3; KEYPOINT_COUNT] {
+    model.pose(params).skeleton().keypoints()
+}
+
+#[test]
+fn recovers_random_poses_from_their_keypoints() {
+    let hands = build_hands();
+    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    let config = FitConfig {
+        max_iterations: 60,
+        ..FitConfig::default()
+    };
+    for trial in 0..6 {
+        let truth: [HandParams; 2] = std::array::from_fn(|h| HandParams {
+            translation: DVec3::new(if h == 0 { -0.2 } else { 0.2 }, 1.2, -0.3),
+            rotation: DQuat::from_euler(
+                macs_core::glam::EulerRot::XYZ,
+                rng.random_range(-1.5..1.5),
+                rng.random_range(-1.5..1.5),
+                rng.random_range(-1.5..1.5),
+            ),
+            pose: random_pose(&mut rng),
+        });
+        let targets = SequenceTargets {
+            keypoints: vec![[0, 1].map(|h| keypoints_of(&hands[h], &truth[h]))],
+            ..SequenceTargets::default()
+        };
+        let fitted = fit_sequence(&hands, None, &targets, &config).unwrap();
+        for h in 0..2 {
+            let diagnostics = fitted[0].diagnostics[h];
+            assert!(diagnostics.keypoint_error_mm < 2.0, "trial {trial} hand {h}: {diagnostics:?}");
+            for (k, dof) in DOFS.iter().enumerate() {
+                let error_deg = (fitted[0].params[h].pose.angle(k) - truth[h].pose.angle(k)).to_degrees();
+                assert!(error_deg.abs() < 5.0, "trial {trial} hand {h} {}: off by {error_deg:.1}°", dof.name);
+            }
+        }
+    }
+}
+
+/// A right hand lying on the default 0.1 m sphere, its fingers curled to follow the ball, with
+/// its palm and finger pads `gap_m` off the surface (negative: sunk in). Returns the hands, the
+/// sphere, the targets (the hand's own keypoints) and the requested contact vertices.
+struct PalmOnSphere {
+    hands: [HandModel; 2],
+    ball: Object,
+    targets: SequenceTargets,
+    contacts: Vec<u32>,
+}
+
+fn build_palm_on_sphere(gap_m: f64) -> PalmOnSphere {
+    let hands = build_hands();
+    let right = &hands[1];
+    let ball = Object::sphere(0.1, 2.0).unwrap();
+    let radius = 0.1;
+    let curl = |c: f64| {
+        let mut pose = HandPose::REST;
+        for (k, dof) in DOFS.iter().enumerate() {
+            let degrees = match dof.name {
+                n if n.ends_with("mcp_flexion") && !n.starts_with("thumb") => 35.0,
+                n if n.ends_with("pip_flexion") => 35.0,
+                n if n.ends_with("dip_flexion") => 15.0,
+                _ => 0.0,
+            };
+            pose.set_angle_clamped(k, (c * degrees).to_radians());
+        }
+        HandParams {
+            pose,
+            ..HandParams::default()
+        }
+    };
+    // The palm's centre on its palmar side, and the sphere below it.
+    let palm_centre = |vertices: &[DVec3]| {
+        vertices
+            .iter()
+            .filter(|v| v.x.abs() < 0.02 && (0.04..0.06).contains(&v.y))
+            .copied()
+            .min_by(|a, b| a.z.total_cmp(&b.z))
+            .unwrap()
+    };
+    let place = |vertices: &[DVec3]| palm_centre(vertices) - DVec3::Z * (radius + gap_m);
+    // Pick the curl for which the fingertip pads come closest to the ball, like the palm.
+    let pad_gaps = |params: &HandParams| {
+        let vertices = right.pose(params).vertices();
+        let centre = place(&vertices);
+        let pose = RigidTransform {
+            translation: centre,
+            ..RigidTransform::IDENTITY
+        };
+        let tips = [9, 13, 17].map(|tip_joint| {
+            let tip = right.pose(params).skeleton().joint_positions()[tip_joint];
+            vertices
+                .iter()
+                .filter(|v| v.distance(tip) < 0.015)
+                .map(|v| ball.surface().signed_distance(&pose, *v))
+                .fold(f64::INFINITY, f64::min)
+        });
+        tips.iter().map(|g| (g - gap_m).abs()).fold(0.0, f64::max)
+    };
+    let best = (0..=40)
+        .map(|i| i as f64 / 40.0)
+        .min_by(|a, b| pad_gaps(&curl(*a)).total_cmp(&pad_gaps(&curl(*b))))
+        .unwrap();
+    let params = curl(best);
+    let vertices = right.pose(&params).vertices();
+    let centre = place(&vertices);
+    let object_pose = RigidTransform {
+        translation: centre,
+        ..RigidTransform::IDENTITY
+    };
+    // Contacts: what faces the ball within a few millimetres of the intended gap.
+    let contacts: Vec<u32> = (0..vertices.len())
+        .filter(|&v| {
+            let d = ball.surface().signed_distance(&object_pose, vertices[v]);
+            let facing = right.pose(&params).vertex_normal(v).dot((centre - vertices[v]).normalize()) > 0.8;
+            facing && (d - gap_m).abs() < 0.003
+        })
+        .map(|v| v as u32)
+        .collect();
+    let mut probabilities = vec![0.0f32; right.vertex_count()];
+    for &v in &contacts {
+        probabilities[v as usize] = 0.9;
+    }
+    // The left hand floats far away, with no contacts.
+    let left_params = HandParams {
+        translation: DVec3::new(-0.5, 0.0, 0.0),
+        ..HandParams::default()
+    };
+    let targets = SequenceTargets {
+        keypoints: vec![[keypoints_of(&hands[0], &left_params), keypoints_of(right, &params)]],
+        contact_probabilities: vec![[vec![0.0; hands[0].vertex_count()], probabilities]],
+        object_poses: vec![object_pose],
+    };
+    PalmOnSphere {
+        hands,
+        ball,
+        targets,
+        contacts,
+    }
+}
+
+/// Distance of each requested contact to the surface, and the deepest penetration (m).
+fn contact_and_penetration(scene: &PalmOnSphere, fitted: &FittedFrame) -> (Vec<f64>, f64) {
+    let pose = scene.targets.object_poses[0];
+    let vertices = &fitted.vertices[1];
+    let distances = scene
+        .contacts
+        .iter()
+        .map(|&v| scene.ball.surface().project_point(&pose, vertices[v as usize]).distance)
+        .collect();
+    let deepest = vertices
+        .iter()
+        .map(|v| -scene.ball.surface().signed_distance(&pose, *v))
+        .fold(0.0, f64::max);
+    (distances, deepest)
+}
+
+#[test]
+fn requested_contacts_end_on_the_sphere_without_penetration() {
+    for gap_m in [0.004, -0.003] {
+        let scene = build_palm_on_sphere(gap_m);
+        let palm = scene.contacts.len();
+        assert!(palm > 20, "the fixture should request a patch of contacts, got {palm}");
+        let fitted = fit_sequence(&scene.hands, Some(&scene.ball), &scene.targets, &FitConfig::default()).unwrap();
+        let (distances, deepest) = contact_and_penetration(&scene, &fitted[0]);
+        let worst = distances.iter().fold(0.0f64, |a, b| a.max(*b));
+        assert!(worst < 0.002, "gap {gap_m}: a contact ends {:.2} mm off", worst * 1e3);
+        assert!(deepest < 0.002, "gap {gap_m}: penetration {:.2} mm", deepest * 1e3);
+        assert!(fitted[0].diagnostics[1].keypoint_error_mm < 10.0);
+    }
+}
+
+#[test]
+fn ablations_move_the_metrics_the_way_the_paper_reports() {
+    let without = |touch: f64, collision: f64| {
+        let mut config = FitConfig::default();
+        config.weights.touch = touch;
+        config.weights.collision = collision;
+        config
+    };
+    // Without L_touch the hand stays where the keypoints put it: contacts stay off the surface.
+    let scene = build_palm_on_sphere(0.004);
+    let full = fit_sequence(&scene.hands, Some(&scene.ball), &scene.targets, &FitConfig::default()).unwrap();
+    let no_touch = fit_sequence(&scene.hands, Some(&scene.ball), &scene.targets, &without(0.0, 0.8)).unwrap();
+    let mean = |d: Vec<f64>| d.iter().sum::<f64>() / d.len() as f64;
+    let (full_contact, _) = contact_and_penetration(&scene, &full[0]);
+    let (ablated_contact, _) = contact_and_penetration(&scene, &no_touch[0]);
+    assert!(
+        mean(ablated_contact.clone()) > 2.0 * mean(full_contact.clone()),
+        "contact distance {:.2} mm without L_touch vs {:.2} mm with",
+        mean(ablated_contact) * 1e3,
+        mean(full_contact) * 1e3
+    );
+
+    // Without L_col a hand whose keypoints sink into the ball stays sunk in.
+    let scene = build_palm_on_sphere(-0.004);
+    let full = fit_sequence(&scene.hands, Some(&scene.ball), &scene.targets, &FitConfig::default()).unwrap();
+    let no_col = fit_sequence(&scene.hands, Some(&scene.ball), &scene.targets, &without(0.0, 0.0)).unwrap();
+    let with_col = fit_sequence(&scene.hands, Some(&scene.ball), &scene.targets, &without(0.0, 0.8)).unwrap();
+    let (_, full_depth) = contact_and_penetration(&scene, &full[0]);
+    let (_, col_depth) = contact_and_penetration(&scene, &with_col[0]);
+    let (_, ablated_depth) = contact_and_penetration(&scene, &no_col[0]);
+    assert!(ablated_depth > 0.003, "without L_col the hand should stay sunk in: {ablated_depth}");
+    assert!(col_depth < 0.5 * ablated_depth && full_depth < 0.5 * ablated_depth);
+}
+
+#[test]
+fn bad_inputs_are_errors_and_the_solver_never_emits_nan() {
+    let hands = build_hands();
+    let config = FitConfig::default();
+    let good = [0, 1].map(|h| keypoints_of(&hands[h], &HandParams::default()));
+
+    assert!(matches!(
+        fit_sequence(&hands, None, &SequenceTargets::default(), &config),
+        Err(FitError::EmptySequence)
+    ));
+    let mut nan = good;
+    nan[1][7].y = f64::NAN;
+    let targets = SequenceTargets {
+        keypoints: vec![good, nan],
+        ..SequenceTargets::default()
+    };
+    assert!(matches!(
+        fit_sequence(&hands, None, &targets, &config),
+        Err(FitError::NonFiniteKeypoint { frame: 1, hand: 1, keypoint: 7 })
+    ));
+    let ball = Object::sphere(0.1, 1.0).unwrap();
+    let targets = SequenceTargets {
+        keypoints: vec![good; 3],
+        object_poses: vec![RigidTransform::IDENTITY; 2],
+        ..SequenceTargets::default()
+    };
+    assert!(matches!(
+        fit_sequence(&hands, Some(&ball), &targets, &config),
+        Err(FitError::FrameCountMismatch { expected: 3, got: 2, .. })
+    ));
+    let targets = SequenceTargets {
+        keypoints: vec![good],
+        contact_probabilities: vec![[vec![0.0; 10], vec![0.0; 10]]],
+        object_poses: vec![RigidTransform::IDENTITY],
+    };
+    assert!(matches!(
+        fit_sequence(&hands, Some(&ball), &targets, &config),
+        Err(FitError::VertexCountMismatch { .. })
+    ));
+    // A degenerate mesh never becomes an object to fit against.
+    let flat = TriMesh::new(vec![DVec3::ZERO, DVec3::X, DVec3::X * 2.0], vec![[0, 1, 2]]);
+    assert!(flat.is_err());
+
+    // Absurd but finite targets: the solver stays finite.
+    let far = [0, 1].map(|h| {
+        let mut k = good[h];
+        for (i, p) in k.iter_mut().enumerate() {
+            *p += DVec3::new(1e3 * i as f64, -5e2, 1e4);
+        }
+        k
+    });
+    let targets = SequenceTargets {
+        keypoints: vec![far; 2],
+        ..SequenceTargets::default()
+    };
+    let fitted = fit_sequence(&hands, None, &targets, &config).unwrap();
+    for frame in &fitted {
+        for h in 0..2 {
+            assert!(frame.params[h].translation.is_finite() && frame.params[h].rotation.is_finite());
+            assert!(frame.params[h].pose.angles().iter().all(|a| a.is_finite()));
+            assert!(frame.vertices[h].iter().all(|v| v.is_finite()));
+        }
+    }
+}
