@@ -23,11 +23,15 @@ fn bench_hand(c: &mut Criterion) {
         })
     });
     group.throughput(Throughput::Elements(vertices));
-    group.bench_function("skin_all_vertices", |b| b.iter(|| black_box(model.pose(black_box(&params)).vertices())));
+    group.bench_function("skin_all_vertices", |b| {
+        b.iter(|| black_box(model.pose(black_box(&params)).vertices()))
+    });
     group.bench_function("skin_all_vertices_with_jacobians", |b| {
         b.iter(|| {
             let posed = model.pose(black_box(&params));
-            let jacobians: Vec<_> = (0..model.vertex_count()).map(|v| posed.vertex_jacobian(v)).collect();
+            let jacobians: Vec<_> = (0..model.vertex_count())
+                .map(|v| posed.vertex_jacobian(v))
+                .collect();
             black_box(jacobians)
         })
     });

@@ -1,7 +1,11 @@
 //! Nearest-point throughput on a 5120-triangle bumpy sphere (0.1 m), the size of the default
 //! object: query points in a ±5 mm shell around the surface (the fitter's and the metrics'
-//! case), far away, and a mix; plus the parallel batch and the BVH build.
+//! case) in random and in spatially coherent order, far away (0.3–1 m), and an 80/20 mix;
+//! plus the parallel batch and the surface build (BVH and pseudonormals).
+//!
+//! `cargo bench -p macs-core --bench nearest_point`; add `-- --quick` for a short run.
 #![allow(missing_docs)]
+#![allow(clippy::expect_used, reason = "a benchmark with fixed, valid inputs")]
 
 use std::hint::black_box;
 
@@ -53,7 +57,7 @@ fn bumpy_sphere(rng: &mut ChaCha8Rng) -> TriMesh {
     TriMesh::new(positions, ball.triangles().to_vec()).expect("valid mesh")
 }
 
-/// Points within ±5 mm of the surface: vertices of the mesh, jittered.
+/// Points within 5 mm of the surface: random surface points, jittered in random directions.
 fn shell_points(mesh: &TriMesh, rng: &mut ChaCha8Rng) -> Vec<DVec3> {
     (0..QUERIES)
         .map(|_| {
@@ -96,48 +100,21 @@ fn bench(c: &mut Criterion) {
         surface.bvh().node_count()
     );
 
-    for (name, points) in [("shell", &shell), ("far", &far)] {
-        let mut evaluated = 0usize;
-        for &p in points.iter() {
-            surface.bvh().nearest(p, |t| {
-                evaluated += 1;
-                macs_core::object::closest_point_on_triangle(p, mesh.triangle_corners(t as usize))
-                    .point
-                    .distance_squared(p)
-            });
-        }
-        eprintln!("STATS {name}: {:.1} triangles per query", evaluated as f64 / points.len() as f64);
-        let corners: Vec<[DVec3; 3]> = (0..mesh.triangles().len()).map(|t| mesh.triangle_corners(t)).collect();
-        for _ in 0..3 {
-            let start = std::time::Instant::now();
-            let mut sum = 0.0;
-            for &p in points.iter() {
-                sum += surface.bvh().nearest(black_box(p), |t| {
-                    macs_core::object::closest_point_on_triangle(p, corners[t as usize])
-                        .point
-                        .distance_squared(p)
-                }).map_or(0.0, |n| n.distance_squared);
-            }
-            let bvh_only = start.elapsed().as_secs_f64() / points.len() as f64;
-            let start = std::time::Instant::now();
-            for &p in points.iter() {
-                sum += surface.project_local_point(black_box(p)).distance;
-            }
-            let full = start.elapsed().as_secs_f64() / points.len() as f64;
-            let start = std::time::Instant::now();
-            for &p in points.iter().take(200) {
-                for c in &corners {
-                    sum += macs_core::object::closest_point_on_triangle(black_box(p), *c).point.x;
-                }
-            }
-            let per_tri = start.elapsed().as_secs_f64() / 200.0 / corners.len() as f64;
-            eprintln!("STATS {name}: bvh-only {:.0} ns, project {:.0} ns, per triangle {:.1} ns ({sum})", bvh_only * 1e9, full * 1e9, per_tri * 1e9);
-        }
-    }
+    // The same shell points in an order that walks around the object, as a fitter's
+    // consecutive hand vertices do: caches stay warm between queries.
+    let mut coherent = shell.clone();
+    coherent.sort_by(|a, b| {
+        let key = |p: &DVec3| ((p.y.atan2(p.x) * 20.0).floor(), p.z);
+        key(a)
+            .partial_cmp(&key(b))
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+
     let mut group = c.benchmark_group("nearest_point");
     group.throughput(Throughput::Elements(QUERIES as u64));
     for (name, points) in [
         ("shell_5mm", &shell),
+        ("shell_5mm_coherent", &coherent),
         ("far", &far),
         ("mixed_80_20", &mixed),
     ] {

@@ -2,9 +2,10 @@
 //!
 //! The tree knows nothing about meshes, hands or objects: it is built from one `f64` box per
 //! primitive and answers with primitive ids, asking the caller for the exact (squared)
-//! distance to a primitive whenever it needs one. The tree itself is an obvhs [`Bvh2`]
-//! (PLOC build with reinsertion), which stores `f32` boxes; the traversals here are our own
-//! because obvhs has ray, box and point traversals but no nearest-point search.
+//! distance to a primitive whenever it needs one. The tree is built by obvhs
+//! ([`Bvh2`](obvhs::bvh2::Bvh2): PLOC with reinsertion and leaf collapsing) and copied into
+//! a compact layout of `f32` boxes; the traversals are our own, because obvhs has ray, box
+//! and point traversals but no nearest-point search.
 //!
 //! # Exactness
 //!
@@ -22,7 +23,6 @@ use std::time::Duration;
 use glam::{DVec3, Vec3A};
 use obvhs::BvhBuildParams;
 use obvhs::aabb::Aabb as Aabb32;
-use obvhs::bvh2::Bvh2;
 use obvhs::bvh2::builder::build_bvh2;
 
 /// Relative padding applied to every primitive box; see the module docs for why.
@@ -125,13 +125,65 @@ pub struct Nearest {
     pub distance_squared: f64,
 }
 
+/// Maximum primitives per leaf. Small leaves keep the boxes tight, so fewer exact distances
+/// are computed; the benchmark (5k-triangle sphere) is fastest at about this size.
+const MAX_LEAF_SIZE: u32 = 4;
+
+/// A tree node, 32 bytes so that two siblings share one cache line.
+#[derive(Debug, Clone, Copy, Default)]
+#[repr(C)]
+struct Node {
+    min: [f32; 3],
+    /// Inner node: index of the left child (the right one follows it). Leaf: first slot.
+    first: u32,
+    max: [f32; 3],
+    /// Zero for inner nodes, else the number of primitives in the leaf.
+    count: u32,
+}
+
+impl Node {
+    /// Squared distance from `point` to the box, computed in `f64` on the exact widened
+    /// corners (see the module docs for why this never prunes the true answer).
+    fn distance_squared_to(&self, point: DVec3) -> f64 {
+        let min = DVec3::from_array(self.min.map(f64::from));
+        let max = DVec3::from_array(self.max.map(f64::from));
+        (min - point)
+            .max(point - max)
+            .max(DVec3::ZERO)
+            .length_squared()
+    }
+
+    fn center_distance_squared(&self, point: DVec3) -> f64 {
+        self.aabb().center().distance_squared(point)
+    }
+
+    fn aabb(&self) -> Aabb {
+        Aabb {
+            min: DVec3::from_array(self.min.map(f64::from)),
+            max: DVec3::from_array(self.max.map(f64::from)),
+        }
+    }
+}
+
+/// Two nodes on one 64-byte line: the tree stores siblings side by side.
+#[derive(Debug, Clone, Copy, Default)]
+#[repr(C, align(64))]
+struct NodePair([Node; 2]);
+
 /// A bounding volume hierarchy over primitive boxes.
+///
+/// Built by obvhs (PLOC with reinsertion and leaf collapsing), then copied into a compact
+/// layout for the traversals: 32-byte nodes, siblings on one cache line. Queries are
+/// read-only, so one tree serves any number of threads.
 #[derive(Clone)]
 pub struct Bvh {
-    tree: Bvh2,
-    /// Caller's primitive id for each leaf slot of the tree.
+    /// Node `i` lives at position `i + 1` of the flattened pairs: obvhs numbers the root 0
+    /// and sibling pairs `(2k + 1, 2k + 2)`, so the shift puts every pair on one line.
+    pairs: Vec<NodePair>,
+    /// Caller's primitive id for each leaf slot.
     slot_ids: Vec<u32>,
     primitive_count: usize,
+    node_count: usize,
 }
 
 impl std::fmt::Debug for Bvh {
@@ -139,7 +191,7 @@ impl std::fmt::Debug for Bvh {
         f.debug_struct("Bvh")
             .field("primitives", &self.primitive_count)
             .field("indexed", &self.slot_ids.len())
-            .field("nodes", &self.tree.nodes.len())
+            .field("nodes", &self.node_count)
             .finish()
     }
 }
@@ -158,9 +210,10 @@ impl Bvh {
                 narrow.push(b.to_padded_f32());
             }
         }
-        // Leaves of up to 8 primitives: closest-point tests are cheap next to the memory
-        // traffic of a deeper tree, and the benchmark is fastest around this size.
-        let params = BvhBuildParams::medium_build();
+        let params = BvhBuildParams {
+            max_prims_per_leaf: MAX_LEAF_SIZE,
+            ..BvhBuildParams::medium_build()
+        };
         let mut build_time = Duration::ZERO;
         let tree = build_bvh2(&narrow, params, &mut build_time);
         let slot_ids = tree
@@ -168,10 +221,23 @@ impl Bvh {
             .iter()
             .map(|&k| ids[k as usize])
             .collect();
+        let mut pairs = vec![NodePair::default(); tree.nodes.len().div_ceil(2) + 1];
+        for (i, n) in tree.nodes.iter().enumerate() {
+            let b = n.aabb();
+            let node = Node {
+                min: b.min.to_array(),
+                first: n.first_index,
+                max: b.max.to_array(),
+                count: n.prim_count,
+            };
+            let at = i + 1;
+            pairs[at / 2].0[at % 2] = node;
+        }
         Self {
-            tree,
+            pairs,
             slot_ids,
             primitive_count: boxes.len(),
+            node_count: tree.nodes.len(),
         }
     }
 
@@ -187,23 +253,27 @@ impl Bvh {
 
     /// Number of tree nodes (for diagnostics and benchmarks).
     pub fn node_count(&self) -> usize {
-        self.tree.nodes.len()
+        self.node_count
     }
 
-    /// The box of node `node`, widened back to `f64` exactly.
-    fn node_box(&self, node: usize) -> Aabb {
-        let b = self.tree.nodes[node].aabb();
-        Aabb {
-            min: b.min.as_dvec3(),
-            max: b.max.as_dvec3(),
-        }
+    /// The ids of the indexed primitives in the order the leaves hold them.
+    ///
+    /// Queries read primitives leaf by leaf, so a caller that stores its primitive data in
+    /// this order (and maps ids to positions in it) reads memory sequentially instead of
+    /// jumping around: on a 5k-triangle mesh that is the larger part of the query time.
+    pub fn leaf_order(&self) -> &[u32] {
+        &self.slot_ids
+    }
+
+    fn node(&self, index: u32) -> &Node {
+        let at = index as usize + 1;
+        &self.pairs[at / 2].0[at % 2]
     }
 
     /// Caller's ids of the primitives in leaf `node`.
-    fn leaf_ids(&self, node: usize) -> &[u32] {
-        let n = &self.tree.nodes[node];
-        let start = n.first_index as usize;
-        &self.slot_ids[start..start + n.prim_count as usize]
+    fn leaf_ids(&self, node: &Node) -> &[u32] {
+        let start = node.first as usize;
+        &self.slot_ids[start..start + node.count as usize]
     }
 
     /// The primitive nearest to `point`, by a best-first traversal.
@@ -211,8 +281,8 @@ impl Bvh {
     /// `distance_squared(id)` must return the exact squared distance from `point` to
     /// primitive `id`, which must lie inside its box; return `f64::INFINITY` (or NaN) to skip
     /// a primitive. Nodes are visited in order of their box distance and pruned as soon as
-    /// they cannot beat the best so far, so typically only a few dozen primitives are
-    /// evaluated. Ties go to the smaller id. `None` when every primitive was skipped.
+    /// they cannot beat the best so far, so a query near a surface evaluates about ten
+    /// primitives. Ties go to the smaller id. `None` when every primitive was skipped.
     pub fn nearest(
         &self,
         point: DVec3,
@@ -229,13 +299,13 @@ impl Bvh {
         // nearer child and queue the farther one; at a leaf (or a pruned child), take the
         // nearest queued node next. Half the queue traffic of pushing both children, and the
         // first leaf reached gives a tight bound early.
-        let mut queue: BinaryHeap<Pending> = BinaryHeap::new();
+        let mut queue = PendingQueue::default();
         let mut node = 0u32;
         loop {
-            let n = &self.tree.nodes[node as usize];
+            let n = self.node(node);
             let mut next = None;
-            if n.is_leaf() {
-                for &id in self.leaf_ids(node as usize) {
+            if n.count != 0 {
+                for &id in self.leaf_ids(n) {
                     let d = distance_squared(id);
                     // Infinite or NaN: the caller asked to skip this primitive.
                     if !d.is_finite() {
@@ -251,10 +321,18 @@ impl Bvh {
                     }
                 }
             } else {
-                let (left, right) = (n.first_index, n.first_index + 1);
-                let d_left = self.node_box(left as usize).distance_squared_to(point);
-                let d_right = self.node_box(right as usize).distance_squared_to(point);
-                let ((near, d_near), (far, d_far)) = if d_left <= d_right {
+                let (left, right) = (n.first, n.first + 1);
+                let d_left = self.node(left).distance_squared_to(point);
+                let d_right = self.node(right).distance_squared_to(point);
+                // Inside both boxes (common near the root), the one whose centre is nearer
+                // is the better guess for where the nearest primitive is.
+                let left_first = if d_left == d_right {
+                    self.node(left).center_distance_squared(point)
+                        <= self.node(right).center_distance_squared(point)
+                } else {
+                    d_left < d_right
+                };
+                let ((near, d_near), (far, d_far)) = if left_first {
                     ((left, d_left), (right, d_right))
                 } else {
                     ((right, d_right), (left, d_left))
@@ -273,7 +351,7 @@ impl Bvh {
                 Some(near) => near,
                 // The queue pops in increasing bound order: once the nearest queued node
                 // cannot win, nothing left can.
-                None => match queue.pop() {
+                None => match queue.pop_nearest() {
                     Some(p) if p.distance_squared <= best.distance_squared => p.node,
                     _ => break,
                 },
@@ -299,19 +377,19 @@ impl Bvh {
         }
         let mut stack = vec![0u32];
         while let Some(node) = stack.pop() {
-            if self.node_box(node as usize).distance_squared_to(point) > limit {
+            let n = self.node(node);
+            if n.distance_squared_to(point) > limit {
                 continue;
             }
-            let n = &self.tree.nodes[node as usize];
-            if n.is_leaf() {
-                for &id in self.leaf_ids(node as usize) {
+            if n.count != 0 {
+                for &id in self.leaf_ids(n) {
                     let d = distance_squared(id);
                     if d <= limit {
                         found.push((id, d));
                     }
                 }
             } else {
-                stack.extend([n.first_index, n.first_index + 1]);
+                stack.extend([n.first, n.first + 1]);
             }
         }
         found.sort_unstable_by_key(|&(id, _)| id);
@@ -328,22 +406,20 @@ impl Bvh {
         }
         let mut stack = vec![0u32];
         while let Some(node) = stack.pop() {
-            if !self.node_box(node as usize).intersects(query) {
+            let n = self.node(node);
+            if !n.aabb().intersects(query) {
                 continue;
             }
-            let n = &self.tree.nodes[node as usize];
-            if n.is_leaf() {
-                self.leaf_ids(node as usize)
-                    .iter()
-                    .for_each(|&id| visit(id));
+            if n.count != 0 {
+                self.leaf_ids(n).iter().for_each(|&id| visit(id));
             } else {
-                stack.extend([n.first_index, n.first_index + 1]);
+                stack.extend([n.first, n.first + 1]);
             }
         }
     }
 }
 
-/// A node waiting in the best-first queue, ordered so the heap pops the nearest first.
+/// A node waiting in the best-first queue, with the lower bound it was queued with.
 #[derive(Debug, Clone, Copy)]
 struct Pending {
     distance_squared: f64,
@@ -366,11 +442,74 @@ impl PartialOrd for Pending {
 
 impl Ord for Pending {
     fn cmp(&self, other: &Self) -> Ordering {
-        // Reversed: `BinaryHeap` is a max-heap and we want the smallest distance on top.
+        // Reversed: `BinaryHeap` is a max-heap and the nearest entry should be on top.
         other
             .distance_squared
             .total_cmp(&self.distance_squared)
             .then_with(|| other.node.cmp(&self.node))
+    }
+}
+
+/// Inline capacity of [`PendingQueue`]: pruning keeps the queue of a query near a surface
+/// to about a dozen nodes, so only far queries spill.
+const INLINE_PENDING: usize = 32;
+
+/// The best-first priority queue. A small unsorted array popped by a linear scan holds the
+/// first entries: at the dozen entries a query near the surface queues, scanning one array
+/// of bounds is faster than a binary heap's sifting (measured: 20 % of the query time), and
+/// nothing is allocated. Entries beyond it go to a binary heap, which wins for the long
+/// queues of far queries.
+struct PendingQueue {
+    bounds: [f64; INLINE_PENDING],
+    nodes: [u32; INLINE_PENDING],
+    len: usize,
+    spill: BinaryHeap<Pending>,
+}
+
+impl Default for PendingQueue {
+    fn default() -> Self {
+        Self {
+            bounds: [0.0; INLINE_PENDING],
+            nodes: [0; INLINE_PENDING],
+            len: 0,
+            spill: BinaryHeap::new(),
+        }
+    }
+}
+
+impl PendingQueue {
+    fn push(&mut self, pending: Pending) {
+        if self.len < INLINE_PENDING {
+            self.bounds[self.len] = pending.distance_squared;
+            self.nodes[self.len] = pending.node;
+            self.len += 1;
+        } else {
+            self.spill.push(pending);
+        }
+    }
+
+    /// Removes and returns an entry with the smallest bound.
+    fn pop_nearest(&mut self) -> Option<Pending> {
+        let mut nearest: Option<(usize, f64)> = None;
+        for (i, &d) in self.bounds[..self.len].iter().enumerate() {
+            if nearest.is_none_or(|(_, b)| d < b) {
+                nearest = Some((i, d));
+            }
+        }
+        match (nearest, self.spill.peek()) {
+            (Some((_, d)), Some(top)) if top.distance_squared < d => self.spill.pop(),
+            (Some((i, d)), _) => {
+                let found = Pending {
+                    distance_squared: d,
+                    node: self.nodes[i],
+                };
+                self.len -= 1;
+                self.bounds[i] = self.bounds[self.len];
+                self.nodes[i] = self.nodes[self.len];
+                Some(found)
+            }
+            (None, _) => self.spill.pop(),
+        }
     }
 }
 

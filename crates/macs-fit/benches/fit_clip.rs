@@ -59,7 +59,13 @@ fn build_clip(hands: &[HandModel; 2], object: &Object, reach_m: f64) -> Sequence
             .pose(&grips[h])
             .vertices()
             .iter()
-            .map(|v| if object.surface().local_distance(*v) < 0.004 { 0.9 } else { 0.0 })
+            .map(|v| {
+                if object.surface().local_distance(*v) < 0.004 {
+                    0.9
+                } else {
+                    0.0
+                }
+            })
             .collect()
     });
     let mut targets = SequenceTargets::default();
@@ -72,7 +78,11 @@ fn build_clip(hands: &[HandModel; 2], object: &Object, reach_m: f64) -> Sequence
         let keypoints = [0, 1].map(|h| {
             let mut k = hands[h].pose(&grips[h]).skeleton().keypoints();
             for p in &mut k {
-                let noise = DVec3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+                let noise = DVec3::new(
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                );
                 *p = object_pose.transform_point(*p) + noise * 1e-3;
             }
             k
@@ -86,20 +96,41 @@ fn build_clip(hands: &[HandModel; 2], object: &Object, reach_m: f64) -> Sequence
 
 fn bench_fit(c: &mut Criterion) {
     let template = Arc::new(HandTemplate::procedural());
-    let hands = Side::BOTH.map(|side| HandModel::new(template.clone(), side, HandShape::CANONICAL).unwrap());
+    let hands = Side::BOTH
+        .map(|side| HandModel::new(template.clone(), side, HandShape::CANONICAL).unwrap());
     let sphere = Object::sphere(0.1, 2.0).unwrap();
-    let cylinder = Object::from_mesh("cylinder", shapes::cylinder(0.08, 0.2, 2500).unwrap(), 2.0).unwrap();
+    let cylinder =
+        Object::from_mesh("cylinder", shapes::cylinder(0.08, 0.2, 2500).unwrap(), 2.0).unwrap();
     let config = FitConfig::default();
     let mut group = c.benchmark_group("fit_sequence_120_frames");
     group.sample_size(10);
-    for (name, object, reach) in [("sphere_1280_tris", &sphere, 0.1), ("cylinder_10k_tris", &cylinder, 0.08)] {
+    for (name, object, reach) in [
+        ("sphere_1280_tris", &sphere, 0.1),
+        ("cylinder_10k_tris", &cylinder, 0.08),
+    ] {
         let targets = build_clip(&hands, object, reach);
         let fitted = fit_sequence(&hands, Some(object), &targets, &config).unwrap();
         let frames = fitted.len() as f64 * 2.0;
-        let iterations: f64 = fitted.iter().flat_map(|f| f.diagnostics.iter()).map(|d| d.iterations as f64).sum();
-        let keypoint: f64 = fitted.iter().flat_map(|f| f.diagnostics.iter()).map(|d| d.keypoint_error_mm).sum();
-        let contact: f64 = fitted.iter().flat_map(|f| f.diagnostics.iter()).map(|d| d.contact_distance_mm).sum();
-        let penetration = fitted.iter().flat_map(|f| f.diagnostics.iter()).map(|d| d.max_penetration_mm).fold(0.0, f64::max);
+        let iterations: f64 = fitted
+            .iter()
+            .flat_map(|f| f.diagnostics.iter())
+            .map(|d| d.iterations as f64)
+            .sum();
+        let keypoint: f64 = fitted
+            .iter()
+            .flat_map(|f| f.diagnostics.iter())
+            .map(|d| d.keypoint_error_mm)
+            .sum();
+        let contact: f64 = fitted
+            .iter()
+            .flat_map(|f| f.diagnostics.iter())
+            .map(|d| d.contact_distance_mm)
+            .sum();
+        let penetration = fitted
+            .iter()
+            .flat_map(|f| f.diagnostics.iter())
+            .map(|d| d.max_penetration_mm)
+            .fold(0.0, f64::max);
         eprintln!(
             "{name}: {:.1} cost evaluations per hand-frame, keypoint error {:.2} mm, contact distance {:.2} mm, max penetration {:.2} mm",
             iterations / frames,
@@ -107,7 +138,9 @@ fn bench_fit(c: &mut Criterion) {
             contact / frames,
             penetration
         );
-        group.bench_function(name, |b| b.iter(|| fit_sequence(&hands, Some(object), &targets, &config).unwrap()));
+        group.bench_function(name, |b| {
+            b.iter(|| fit_sequence(&hands, Some(object), &targets, &config).unwrap())
+        });
     }
     group.finish();
 }

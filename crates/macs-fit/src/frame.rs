@@ -83,7 +83,8 @@ impl FrameProblem<'_> {
             let trial = self.evaluate(&candidate);
             iterations += 1;
             if trial.equations.cost < current.equations.cost {
-                let decrease = (current.equations.cost - trial.equations.cost) / current.equations.cost;
+                let decrease =
+                    (current.equations.cost - trial.equations.cost) / current.equations.cost;
                 params = candidate;
                 current = trial;
                 damping = (damping / 3.0).max(1e-9);
@@ -134,7 +135,13 @@ impl FrameProblem<'_> {
                 equations.add_parameter(weights.smoothness * MM2_PER_M2, moved[axis], axis);
                 equations.add_parameter(weights.smoothness, turned[axis], 3 + axis);
             }
-            for (k, (a, b)) in params.pose.angles().iter().zip(previous.pose.angles()).enumerate() {
+            for (k, (a, b)) in params
+                .pose
+                .angles()
+                .iter()
+                .zip(previous.pose.angles())
+                .enumerate()
+            {
                 equations.add_parameter(weights.smoothness, a - b, FIRST_ANGLE + k);
             }
         }
@@ -176,7 +183,11 @@ impl FrameProblem<'_> {
                     max_penetration_m = max_penetration_m.max(hit.distance);
                     if weights.collision > 0.0 {
                         let jacobian = posed.vertex_jacobian(v);
-                        equations.add_point(weights.collision * MM2_PER_M2, x - hit.point, &jacobian);
+                        equations.add_point(
+                            weights.collision * MM2_PER_M2,
+                            x - hit.point,
+                            &jacobian,
+                        );
                     }
                 }
             }

@@ -101,7 +101,10 @@ mod tests {
         let mut dense = nalgebra::DMatrix::<f64>::zeros(7, PARAM_COUNT);
         let mut residual = nalgebra::DVector::<f64>::zeros(7);
         let mut weights = nalgebra::DVector::<f64>::zeros(7);
-        for (block, (w, r, jacobian)) in [(2.0, ra, jacobian_a), (0.5, rb, jacobian_b)].iter().enumerate() {
+        for (block, (w, r, jacobian)) in [(2.0, ra, jacobian_a), (0.5, rb, jacobian_b)]
+            .iter()
+            .enumerate()
+        {
             for axis in 0..3 {
                 let row = 3 * block + axis;
                 residual[row] = r[axis];
@@ -123,7 +126,11 @@ mod tests {
                 assert!((equations.jtj[(i, j)] - jtj[(i, j)]).abs() < 1e-12);
             }
         }
-        let cost: f64 = residual.iter().zip(weights.iter()).map(|(r, w)| w * r * r).sum();
+        let cost: f64 = residual
+            .iter()
+            .zip(weights.iter())
+            .map(|(r, w)| w * r * r)
+            .sum();
         assert!((equations.cost - cost).abs() < 1e-12);
     }
 }

@@ -63,7 +63,8 @@ pub fn fit_sequence(
         .collect();
     if let Some(sigma) = config.smoothing_sigma_frames {
         for hand in 0..2 {
-            let mut tracks: Vec<Vec<DVec3>> = frames.iter().map(|f| f.vertices[hand].clone()).collect();
+            let mut tracks: Vec<Vec<DVec3>> =
+                frames.iter().map(|f| f.vertices[hand].clone()).collect();
             smooth_sequence(&mut tracks, sigma);
             for (frame, track) in frames.iter_mut().zip(tracks) {
                 frame.vertices[hand] = track;
@@ -83,7 +84,8 @@ fn fit_hand(
     targets: &SequenceTargets,
     config: &FitConfig,
 ) -> Vec<(HandParams, FrameDiagnostics)> {
-    let mut results: Vec<(HandParams, FrameDiagnostics)> = Vec::with_capacity(targets.keypoints.len());
+    let mut results: Vec<(HandParams, FrameDiagnostics)> =
+        Vec::with_capacity(targets.keypoints.len());
     for (frame, keypoints) in targets.keypoints.iter().enumerate() {
         let frame_targets = &keypoints[hand];
         let contacts: Vec<u32> = targets
@@ -93,7 +95,7 @@ fn fit_hand(
                 p[hand]
                     .iter()
                     .enumerate()
-                    .filter(|(_, &b)| b > config.contact_threshold)
+                    .filter(|(_, b)| **b > config.contact_threshold)
                     .map(|(v, _)| v as u32)
                     .collect()
             })
@@ -117,7 +119,11 @@ fn fit_hand(
                 let warm = problem.solve(start);
                 if warm.1.keypoint_error_mm > RESTART_ERROR_MM {
                     let retry = fresh();
-                    if retry.1.cost < warm.1.cost { retry } else { warm }
+                    if retry.1.cost < warm.1.cost {
+                        retry
+                    } else {
+                        warm
+                    }
                 } else {
                     warm
                 }
@@ -128,7 +134,11 @@ fn fit_hand(
     results
 }
 
-fn validate(hands: &[HandModel; 2], object: Option<&Object>, targets: &SequenceTargets) -> Result<(), FitError> {
+fn validate(
+    hands: &[HandModel; 2],
+    object: Option<&Object>,
+    targets: &SequenceTargets,
+) -> Result<(), FitError> {
     let frames = targets.keypoints.len();
     if frames == 0 {
         return Err(FitError::EmptySequence);
@@ -136,7 +146,11 @@ fn validate(hands: &[HandModel; 2], object: Option<&Object>, targets: &SequenceT
     for (frame, pair) in targets.keypoints.iter().enumerate() {
         for (hand, keypoints) in pair.iter().enumerate() {
             if let Some(keypoint) = keypoints.iter().position(|k| !k.is_finite()) {
-                return Err(FitError::NonFiniteKeypoint { frame, hand, keypoint });
+                return Err(FitError::NonFiniteKeypoint {
+                    frame,
+                    hand,
+                    keypoint,
+                });
             }
         }
     }
@@ -173,11 +187,9 @@ fn validate(hands: &[HandModel; 2], object: Option<&Object>, targets: &SequenceT
                 got: targets.object_poses.len(),
             });
         }
-        if let Some(frame) = targets
-            .object_poses
-            .iter()
-            .position(|p| !p.translation.is_finite() || !p.rotation.is_finite() || p.rotation.length() < 1e-9)
-        {
+        if let Some(frame) = targets.object_poses.iter().position(|p| {
+            !p.translation.is_finite() || !p.rotation.is_finite() || p.rotation.length() < 1e-9
+        }) {
             return Err(FitError::NonFiniteObjectPose { frame });
         }
     }

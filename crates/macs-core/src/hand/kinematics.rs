@@ -422,8 +422,10 @@ pub(crate) mod tests {
     #[test]
     fn flexing_a_finger_curls_it_towards_the_palm_and_keeps_bone_lengths() {
         let rig = canonical_rig(Side::Right);
-        let mut params = HandParams::default();
-        params.pose = HandPose::fist();
+        let params = HandParams {
+            pose: HandPose::fist(),
+            ..HandParams::default()
+        };
         let posed = PosedSkeleton::new(&rig, &params);
         let joints = posed.joint_positions();
         for joint in Joint::ALL.iter().filter(|j| j.parent().is_some()) {

@@ -24,7 +24,7 @@ use gltf::mesh::{Mode, Semantic};
 use super::anatomy::Anatomy;
 use super::model::{HandTemplate, TemplateError};
 use super::side::Side;
-use super::skeleton::{JOINT_COUNT, Joint};
+use super::skeleton::{Finger, JOINT_COUNT, Joint};
 use super::skin::{Influence, MAX_INFLUENCES, SkinError, SkinWeights};
 use crate::mesh::{MeshError, TriMesh};
 
@@ -526,16 +526,17 @@ fn read_accessor(
         .checked_mul(stride)
         .and_then(|s| s.checked_add(element_size))
         .ok_or_else(|| invalid("its extent overflows".into()))?;
-    if accessor.offset().checked_add(span).is_none() {
-        return Err(invalid("its extent overflows".into()));
-    }
+    let end = accessor
+        .offset()
+        .checked_add(span)
+        .ok_or_else(|| invalid("its extent overflows".into()))?;
     let view_bytes = view
         .offset()
         .checked_add(view.length())
         .and_then(|end| buffer.get(view.offset()..end))
         .ok_or_else(|| invalid("its buffer view runs past the end of its buffer".into()))?;
     let bytes = view_bytes
-        .get(accessor.offset()..accessor.offset() + span)
+        .get(accessor.offset()..end)
         .ok_or_else(|| invalid("runs past the end of its buffer view".into()))?;
     let normalized = accessor.normalized();
     let mut values = Vec::with_capacity(count * components);
@@ -551,43 +552,22 @@ fn read_accessor(
 }
 
 fn decode_component(bytes: &[u8], data_type: DataType, normalized: bool) -> f64 {
-    let le2 = || {
-        [
-            bytes.first().copied().unwrap_or(0),
-            bytes.get(1).copied().unwrap_or(0),
-        ]
+    // The caller hands over exactly one component (it splits with `chunks_exact`).
+    fn word<const N: usize>(bytes: &[u8]) -> [u8; N] {
+        bytes.try_into().unwrap_or([0; N])
+    }
+    let (value, full_scale) = match data_type {
+        DataType::I8 => (f64::from(i8::from_le_bytes(word(bytes))), 127.0),
+        DataType::U8 => (f64::from(u8::from_le_bytes(word(bytes))), 255.0),
+        DataType::I16 => (f64::from(i16::from_le_bytes(word(bytes))), 32767.0),
+        DataType::U16 => (f64::from(u16::from_le_bytes(word(bytes))), 65535.0),
+        DataType::U32 => return f64::from(u32::from_le_bytes(word(bytes))),
+        DataType::F32 => return f64::from(f32::from_le_bytes(word(bytes))),
     };
-    let le4 = || {
-        let mut word = [0u8; 4];
-        for (w, b) in word.iter_mut().zip(bytes) {
-            *w = *b;
-        }
-        word
-    };
-    let byte = bytes.first().copied().unwrap_or(0);
-    match data_type {
-        DataType::I8 => {
-            let v = f64::from(i8::from_le_bytes([byte]));
-            if normalized { (v / 127.0).max(-1.0) } else { v }
-        }
-        DataType::U8 => {
-            let v = f64::from(byte);
-            if normalized { v / 255.0 } else { v }
-        }
-        DataType::I16 => {
-            let v = f64::from(i16::from_le_bytes(le2()));
-            if normalized {
-                (v / 32767.0).max(-1.0)
-            } else {
-                v
-            }
-        }
-        DataType::U16 => {
-            let v = f64::from(u16::from_le_bytes(le2()));
-            if normalized { v / 65535.0 } else { v }
-        }
-        DataType::U32 => f64::from(u32::from_le_bytes(le4())),
-        DataType::F32 => f64::from(f32::from_le_bytes(le4())),
+    if normalized {
+        (value / full_scale).max(-1.0)
+    } else {
+        value
     }
 }
 
@@ -620,43 +600,97 @@ fn global_transform(locals: &[DMat4], parents: &[Option<usize>], node: usize) ->
 fn read_rig(document: &gltf::Document, buffers: &[Vec<u8>]) -> Result<RawRig, RigImportError> {
     let skin = document.skins().next().ok_or(RigImportError::NoSkin)?;
     let skin_joints: Vec<gltf::Node<'_>> = skin.joints().collect();
+    let joint_of_slot = map_skin_joints(&skin_joints)?;
+    let parents = node_parents(document);
+    let joints = bind_positions(
+        document,
+        &skin,
+        &skin_joints,
+        &joint_of_slot,
+        &parents,
+        buffers,
+    )?;
 
-    // Which skin joint is which WebXR joint.
+    // The bone that carries each skin joint's weight: its own, the one ending at a tip, or that
+    // of its nearest WebXR ancestor (dropped if it has none).
+    let node_joint: std::collections::HashMap<usize, Joint> = skin_joints
+        .iter()
+        .zip(&joint_of_slot)
+        .filter_map(|(node, joint)| joint.map(|j| (node.index(), j)))
+        .collect();
+    let bone_of_slot: Vec<Option<Joint>> = skin_joints
+        .iter()
+        .map(|node| {
+            lineage(&parents, node.index())
+                .find_map(|n| node_joint.get(&n).copied())
+                .map(carrying_bone)
+        })
+        .collect();
+
+    let mesh = document
+        .nodes()
+        .filter(|n| n.skin().is_some_and(|s| s.index() == skin.index()))
+        .find_map(|n| n.mesh())
+        .ok_or(RigImportError::NoSkinnedMesh { skin: skin.index() })?;
+    let mut rig = RawRig {
+        joints,
+        positions: Vec::new(),
+        triangles: Vec::new(),
+        influences: Vec::new(),
+    };
+    for primitive in mesh.primitives() {
+        read_primitive(&mesh, &primitive, buffers, &bone_of_slot, &mut rig)?;
+    }
+    Ok(rig)
+}
+
+/// Which WebXR joint each skin joint is, checking that all 25 are there exactly once.
+fn map_skin_joints(skin_joints: &[gltf::Node<'_>]) -> Result<Vec<Option<Joint>>, RigImportError> {
+    let joint_of_slot: Vec<Option<Joint>> = skin_joints
+        .iter()
+        .map(|node| node.name().and_then(joint_from_rig_name))
+        .collect();
     let mut slot_of: [Option<usize>; JOINT_COUNT] = [None; JOINT_COUNT];
-    let mut joint_of_slot: Vec<Option<Joint>> = Vec::with_capacity(skin_joints.len());
-    for (slot, node) in skin_joints.iter().enumerate() {
-        let joint = node.name().and_then(joint_from_rig_name);
-        if let Some(joint) = joint {
-            if let Some(first) = slot_of[joint.index()] {
-                let name = |s: usize| {
-                    skin_joints
-                        .get(s)
-                        .and_then(gltf::Node::name)
-                        .unwrap_or_default()
-                        .to_owned()
-                };
-                return Err(RigImportError::DuplicateJoint {
-                    joint: joint.name(),
-                    first: name(first),
-                    second: name(slot),
-                });
-            }
-            slot_of[joint.index()] = Some(slot);
+    for (slot, joint) in joint_of_slot.iter().enumerate() {
+        let Some(joint) = joint else { continue };
+        if let Some(first) = slot_of[joint.index()] {
+            let name = |s: usize| {
+                skin_joints
+                    .get(s)
+                    .and_then(gltf::Node::name)
+                    .unwrap_or_default()
+                    .to_owned()
+            };
+            return Err(RigImportError::DuplicateJoint {
+                joint: joint.name(),
+                first: name(first),
+                second: name(slot),
+            });
         }
-        joint_of_slot.push(joint);
+        slot_of[joint.index()] = Some(slot);
     }
     let missing: Vec<&'static str> = Joint::ALL
         .iter()
         .filter(|j| slot_of[j.index()].is_none())
         .map(|j| j.name())
         .collect();
-    if !missing.is_empty() {
-        return Err(RigImportError::MissingJoints { missing });
+    if missing.is_empty() {
+        Ok(joint_of_slot)
+    } else {
+        Err(RigImportError::MissingJoints { missing })
     }
-    let slot_of = slot_of.map(|s| s.unwrap_or_default());
+}
 
-    // The bind pose: the inverse of a joint's inverse bind matrix is its bind transform.
-    let parents = node_parents(document);
+/// Bind positions of the 25 joints: the inverse of a joint's inverse bind matrix is its bind
+/// transform. A skin without inverse bind matrices is taken to be saved in its bind pose.
+fn bind_positions(
+    document: &gltf::Document,
+    skin: &gltf::Skin<'_>,
+    skin_joints: &[gltf::Node<'_>],
+    joint_of_slot: &[Option<Joint>],
+    parents: &[Option<usize>],
+    buffers: &[Vec<u8>],
+) -> Result<[DVec3; JOINT_COUNT], RigImportError> {
     let bind_transforms: Vec<DMat4> = match skin.inverse_bind_matrices() {
         Some(accessor) => {
             let values = read_accessor(&accessor, buffers, Dimensions::Mat4)?;
@@ -679,7 +713,6 @@ fn read_rig(document: &gltf::Document, buffers: &[Vec<u8>]) -> Result<RawRig, Ri
                 })
                 .collect()
         }
-        // Without them the file's current pose is the bind pose.
         None => {
             let locals: Vec<DMat4> = document
                 .nodes()
@@ -690,164 +723,151 @@ fn read_rig(document: &gltf::Document, buffers: &[Vec<u8>]) -> Result<RawRig, Ri
                 .collect();
             skin_joints
                 .iter()
-                .map(|node| global_transform(&locals, &parents, node.index()))
+                .map(|node| global_transform(&locals, parents, node.index()))
                 .collect()
         }
     };
-    let mut joints = [DVec3::ZERO; JOINT_COUNT];
+    let mut joints = [None; JOINT_COUNT];
+    for (joint, transform) in joint_of_slot.iter().zip(&bind_transforms) {
+        if let Some(joint) = joint {
+            let position = transform.transform_point3(DVec3::ZERO);
+            joints[joint.index()] = Some(position).filter(|p| p.is_finite());
+        }
+    }
+    let mut positions = [DVec3::ZERO; JOINT_COUNT];
     for joint in Joint::ALL {
-        let position = bind_transforms
-            .get(slot_of[joint.index()])
-            .map(|m| m.transform_point3(DVec3::ZERO))
-            .filter(|p| p.is_finite())
-            .ok_or(RigImportError::InvalidBindTransform {
+        positions[joint.index()] =
+            joints[joint.index()].ok_or(RigImportError::InvalidBindTransform {
                 joint: joint.name(),
             })?;
-        joints[joint.index()] = position;
     }
+    Ok(positions)
+}
 
-    // The bone that carries each skin joint's weight: its own, the one ending at a tip, or that
-    // of its nearest WebXR ancestor (dropped if it has none).
-    let node_joint: std::collections::HashMap<usize, Joint> = skin_joints
-        .iter()
-        .zip(&joint_of_slot)
-        .filter_map(|(node, joint)| joint.map(|j| (node.index(), j)))
-        .collect();
-    let bone_of_slot: Vec<Option<Joint>> = skin_joints
-        .iter()
-        .map(|node| {
-            lineage(&parents, node.index())
-                .find_map(|n| node_joint.get(&n).copied())
-                .map(carrying_bone)
-        })
-        .collect();
-
-    let mesh_node = document
-        .nodes()
-        .find(|n| n.mesh().is_some() && n.skin().is_some_and(|s| s.index() == skin.index()))
-        .ok_or(RigImportError::NoSkinnedMesh { skin: skin.index() })?;
-    let mesh = mesh_node
-        .mesh()
-        .ok_or(RigImportError::NoSkinnedMesh { skin: skin.index() })?;
-
-    let mut positions = Vec::new();
-    let mut triangles = Vec::new();
-    let mut influences: Vec<Vec<(Joint, f64)>> = Vec::new();
-    for primitive in mesh.primitives() {
-        let p = primitive.index();
-        let missing = |attribute: String| RigImportError::MissingAttribute {
+/// Appends one primitive's vertices, triangles and raw weights to the merged rig.
+fn read_primitive(
+    mesh: &gltf::Mesh<'_>,
+    primitive: &gltf::Primitive<'_>,
+    buffers: &[Vec<u8>],
+    bone_of_slot: &[Option<Joint>],
+    rig: &mut RawRig,
+) -> Result<(), RigImportError> {
+    let missing = |attribute: String| RigImportError::MissingAttribute {
+        mesh: mesh.index(),
+        primitive: primitive.index(),
+        attribute,
+    };
+    if primitive.mode() != Mode::Triangles {
+        return Err(RigImportError::NonTrianglePrimitive {
             mesh: mesh.index(),
-            primitive: p,
-            attribute,
-        };
-        if primitive.mode() != Mode::Triangles {
-            return Err(RigImportError::NonTrianglePrimitive {
-                mesh: mesh.index(),
-                primitive: p,
-                mode: format!("{:?}", primitive.mode()),
-            });
-        }
-        let position_accessor = primitive
-            .get(&Semantic::Positions)
-            .ok_or_else(|| missing("POSITION".into()))?;
-        let count = position_accessor.count();
-        let first = positions.len();
-        let local = read_accessor(&position_accessor, buffers, Dimensions::Vec3)?;
-        positions.extend(local.chunks_exact(3).map(|c| DVec3::new(c[0], c[1], c[2])));
-        let same_count = |accessor: &gltf::Accessor<'_>| {
-            if accessor.count() == count {
-                Ok(())
-            } else {
-                Err(RigImportError::InvalidAccessor {
-                    accessor: accessor.index(),
-                    reason: format!("has {} elements, POSITION has {count}", accessor.count()),
-                })
-            }
-        };
-
-        let mut primitive_influences = vec![Vec::new(); count];
-        for set in 0u32.. {
-            let (joints_accessor, weights_accessor) = match (
-                primitive.get(&Semantic::Joints(set)),
-                primitive.get(&Semantic::Weights(set)),
-            ) {
-                (None, None) if set > 0 => break,
-                (Some(j), Some(w)) => (j, w),
-                (None, _) => return Err(missing(format!("JOINTS_{set}"))),
-                (_, None) => return Err(missing(format!("WEIGHTS_{set}"))),
-            };
-            same_count(&joints_accessor)?;
-            same_count(&weights_accessor)?;
-            let slots = read_accessor(&joints_accessor, buffers, Dimensions::Vec4)?;
-            let weights = read_accessor(&weights_accessor, buffers, Dimensions::Vec4)?;
-            for (v, (slots, weights)) in slots
-                .chunks_exact(4)
-                .zip(weights.chunks_exact(4))
-                .enumerate()
-            {
-                for (&slot, &weight) in slots.iter().zip(weights) {
-                    // Negative or non-finite weights mean nothing to blending: treat them as 0.
-                    if !(weight > 0.0 && weight.is_finite()) {
-                        continue;
-                    }
-                    let slot_index = slot as usize;
-                    let bone = bone_of_slot.get(slot_index).ok_or(
-                        RigImportError::JointIndexOutOfRange {
-                            vertex: first + v,
-                            joint: slot_index,
-                            joint_count: skin_joints.len(),
-                        },
-                    )?;
-                    if let (Some(bone), Some(list)) = (bone, primitive_influences.get_mut(v)) {
-                        list.push((*bone, weight));
-                    }
-                }
-            }
-        }
-        influences.extend(primitive_influences);
-
-        let vertex_indices: Vec<u32> = match primitive.indices() {
-            Some(accessor) => {
-                if !matches!(
-                    accessor.data_type(),
-                    DataType::U8 | DataType::U16 | DataType::U32
-                ) {
-                    return Err(RigImportError::InvalidAccessor {
-                        accessor: accessor.index(),
-                        reason: "indices must be unsigned integers".into(),
-                    });
-                }
-                let values = read_accessor(&accessor, buffers, Dimensions::Scalar)?;
-                if let Some(&bad) = values.iter().find(|&&i| i >= count as f64) {
-                    return Err(RigImportError::InvalidAccessor {
-                        accessor: accessor.index(),
-                        reason: format!("index {bad} past the primitive's {count} vertices"),
-                    });
-                }
-                values.iter().map(|&i| i as u32).collect()
-            }
-            None => (0..count).map(|i| i as u32).collect(),
-        };
-        let offset = u32::try_from(first).map_err(|_| RigImportError::InvalidGltf {
-            reason: "more than 2^32 vertices".into(),
-        })?;
-        triangles.extend(
-            vertex_indices
-                .chunks_exact(3)
-                .map(|t| [t[0] + offset, t[1] + offset, t[2] + offset]),
-        );
-    }
-    if u32::try_from(positions.len()).is_err() {
-        return Err(RigImportError::InvalidGltf {
-            reason: "more than 2^32 vertices".into(),
+            primitive: primitive.index(),
+            mode: format!("{:?}", primitive.mode()),
         });
     }
-    Ok(RawRig {
-        joints,
-        positions,
-        triangles,
-        influences,
-    })
+    let position_accessor = primitive
+        .get(&Semantic::Positions)
+        .ok_or_else(|| missing("POSITION".into()))?;
+    let count = position_accessor.count();
+    let first = rig.positions.len();
+    let offset = u32::try_from(first + count).map_err(|_| RigImportError::InvalidGltf {
+        reason: "the skinned mesh has more than 2^32 vertices".into(),
+    })? - count as u32;
+    let positions = read_accessor(&position_accessor, buffers, Dimensions::Vec3)?;
+    rig.positions.extend(
+        positions
+            .chunks_exact(3)
+            .map(|c| DVec3::new(c[0], c[1], c[2])),
+    );
+
+    let mut influences = vec![Vec::new(); count];
+    for set in 0u32.. {
+        let (joints_accessor, weights_accessor) = match (
+            primitive.get(&Semantic::Joints(set)),
+            primitive.get(&Semantic::Weights(set)),
+        ) {
+            (None, None) if set > 0 => break,
+            (Some(j), Some(w)) => (j, w),
+            (None, _) => return Err(missing(format!("JOINTS_{set}"))),
+            (_, None) => return Err(missing(format!("WEIGHTS_{set}"))),
+        };
+        for accessor in [&joints_accessor, &weights_accessor] {
+            if accessor.count() != count {
+                return Err(RigImportError::InvalidAccessor {
+                    accessor: accessor.index(),
+                    reason: format!("has {} elements, POSITION has {count}", accessor.count()),
+                });
+            }
+        }
+        require_unsigned_integers(&joints_accessor)?;
+        let slots = read_accessor(&joints_accessor, buffers, Dimensions::Vec4)?;
+        let weights = read_accessor(&weights_accessor, buffers, Dimensions::Vec4)?;
+        let per_vertex = slots.chunks_exact(4).zip(weights.chunks_exact(4));
+        for (v, ((slots, weights), list)) in per_vertex.zip(&mut influences).enumerate() {
+            for (&slot, &weight) in slots.iter().zip(weights) {
+                // Negative or non-finite weights mean nothing to blending: treat them as 0.
+                if !(weight > 0.0 && weight.is_finite()) {
+                    continue;
+                }
+                let slot = slot as usize;
+                let bone = bone_of_slot
+                    .get(slot)
+                    .ok_or(RigImportError::JointIndexOutOfRange {
+                        vertex: first + v,
+                        joint: slot,
+                        joint_count: bone_of_slot.len(),
+                    })?;
+                if let Some(bone) = bone {
+                    list.push((*bone, weight));
+                }
+            }
+        }
+    }
+    rig.influences.extend(influences);
+
+    let corners: Vec<u32> = match primitive.indices() {
+        Some(accessor) => {
+            require_unsigned_integers(&accessor)?;
+            let values = read_accessor(&accessor, buffers, Dimensions::Scalar)?;
+            if let Some(&bad) = values.iter().find(|&&i| i >= count as f64) {
+                return Err(RigImportError::InvalidAccessor {
+                    accessor: accessor.index(),
+                    reason: format!("index {bad} is past the primitive's {count} vertices"),
+                });
+            }
+            values.iter().map(|&i| i as u32).collect()
+        }
+        None => (0..count as u32).collect(),
+    };
+    if !corners.len().is_multiple_of(3) {
+        let accessor = primitive.indices().unwrap_or(position_accessor);
+        return Err(RigImportError::InvalidAccessor {
+            accessor: accessor.index(),
+            reason: format!("{} corners do not make whole triangles", corners.len()),
+        });
+    }
+    rig.triangles.extend(
+        corners
+            .chunks_exact(3)
+            .map(|t| [t[0] + offset, t[1] + offset, t[2] + offset]),
+    );
+    Ok(())
+}
+
+/// Joint and vertex indices must be plain unsigned integers, or they would be read as
+/// fractions or negative slots.
+fn require_unsigned_integers(accessor: &gltf::Accessor<'_>) -> Result<(), RigImportError> {
+    let integers = matches!(
+        accessor.data_type(),
+        DataType::U8 | DataType::U16 | DataType::U32
+    );
+    if integers && !accessor.normalized() {
+        Ok(())
+    } else {
+        Err(RigImportError::InvalidAccessor {
+            accessor: accessor.index(),
+            reason: "indices must be unsigned, unnormalised integers".into(),
+        })
+    }
 }
 
 /// The bone that carries weight painted on `joint`: tips carry no bone in the model, so theirs
@@ -866,14 +886,29 @@ fn bone_segment(joints: &[DVec3; JOINT_COUNT], bone: Joint) -> (DVec3, DVec3) {
     (joints[bone.index()], joints[end.index()])
 }
 
-fn distance_to_segment(p: DVec3, (a, b): (DVec3, DVec3)) -> f64 {
+/// The offset of `p` from the nearest point of the segment.
+fn offset_from_segment(p: DVec3, (a, b): (DVec3, DVec3)) -> DVec3 {
     let ab = b - a;
     let t = if ab.length_squared() > 0.0 {
         ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0)
     } else {
         0.0
     };
-    p.distance(a + t * ab)
+    p - (a + t * ab)
+}
+
+fn distance_to_segment(p: DVec3, segment: (DVec3, DVec3)) -> f64 {
+    offset_from_segment(p, segment).length()
+}
+
+/// Whether the bone lies inside the palm (the wrist and the four finger metacarpals), where
+/// the anatomy's radius means half the palm's thickness rather than a finger's girth.
+fn is_palm_bone(bone: Joint) -> bool {
+    match bone.finger() {
+        None => true,
+        Some(Finger::Thumb) => false,
+        Some(finger) => finger.joints().first() == Some(&bone),
+    }
 }
 
 /// The rotation and origin of the hand frame in the (right-handed, mirrored) file space.
@@ -1042,8 +1077,10 @@ fn nearest_bone(joints: &[DVec3; JOINT_COUNT], p: DVec3) -> Influence {
 }
 
 /// Flesh radius at each joint: the median distance from the vertices a bone dominates to that
-/// bone's segment, clamped to [`RADIUS_RANGE_M`]. A tip takes the radius of the phalanx that
-/// ends at it; a bone that dominates no vertex takes its parent's.
+/// bone's segment, clamped to [`RADIUS_RANGE_M`]. In the palm only the distance along the palm
+/// normal (Z) counts, as the anatomy's radii there are half the palm's thickness and the palm
+/// is much wider than thick. A tip takes the radius of the phalanx that ends at it; a bone that
+/// dominates no vertex takes its parent's.
 fn estimate_radii(
     joints: &[DVec3; JOINT_COUNT],
     positions: &[DVec3],
@@ -1053,7 +1090,13 @@ fn estimate_radii(
     for (p, list) in positions.iter().zip(influences) {
         if let Some(dominant) = list.first() {
             let bone = dominant.joint;
-            distances[bone.index()].push(distance_to_segment(*p, bone_segment(joints, bone)));
+            let offset = offset_from_segment(*p, bone_segment(joints, bone));
+            let distance = if is_palm_bone(bone) {
+                offset.z.abs()
+            } else {
+                offset.length()
+            };
+            distances[bone.index()].push(distance);
         }
     }
     let mut radii = [0.0; JOINT_COUNT];
@@ -1082,7 +1125,7 @@ mod tests {
 
     use super::*;
     use crate::hand::kinematics::tests::{assert_jacobians_agree, numeric_jacobian, random_params};
-    use crate::hand::{Finger, HandModel, HandParams, HandPose, HandShape};
+    use crate::hand::{HandModel, HandParams, HandPose, HandShape};
 
     fn fixture(name: &str) -> std::path::PathBuf {
         Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -1210,6 +1253,15 @@ mod tests {
             radius(Joint::IndexFingerPhalanxDistal) < radius(Joint::IndexFingerPhalanxProximal)
         );
         assert!(radius(Joint::IndexFingerPhalanxProximal) < 0.015);
+        assert!(is_palm_bone(Joint::Wrist) && is_palm_bone(Joint::PinkyFingerMetacarpal));
+        assert!(!is_palm_bone(Joint::ThumbMetacarpal) && !is_palm_bone(Joint::IndexFingerTip));
+        for palm in [Joint::Wrist, Joint::MiddleFingerMetacarpal] {
+            assert!(
+                (0.008..0.02).contains(&radius(palm)),
+                "{palm:?}: {}",
+                radius(palm)
+            );
+        }
     }
 
     #[test]
@@ -1389,8 +1441,24 @@ mod tests {
         for finger in Finger::ALL {
             let ratio = digit_length(rig, finger) / digit_length(&canonical, finger);
             report.push(format!("{finger:?} {ratio:.3}"));
-            assert!((0.75..1.25).contains(&ratio), "{finger:?}: {ratio}");
+            // The artist's thumb is a quarter shorter than the canonical one (0.75): its
+            // metacarpal (0.71) and its distal phalanx to the tip (0.51) are, see the printout.
+            let bounds = if finger == Finger::Thumb {
+                0.7..1.3
+            } else {
+                0.75..1.25
+            };
+            assert!(bounds.contains(&ratio), "{finger:?}: {ratio}");
         }
+        let thumb_bones: Vec<String> = Finger::Thumb
+            .joints()
+            .windows(2)
+            .map(|w| {
+                let length = |a: &Anatomy| a.joint(w[0]).distance(a.joint(w[1]));
+                format!("{:?} {:.3}", w[0], length(rig) / length(&canonical))
+            })
+            .collect();
+        println!("thumb bones rig / canonical: {}", thumb_bones.join(", "));
         let palm = |a: &Anatomy| a.joint(Joint::MiddleFingerPhalanxProximal).length();
         let breadth = |a: &Anatomy| {
             a.joint(Joint::IndexFingerPhalanxProximal)
@@ -1609,6 +1677,40 @@ mod tests {
             load_rigged_hand(&dir.path().join("absent.glb"), Side::Right),
             Err(RigImportError::Io { .. })
         ));
+    }
+
+    #[test]
+    fn a_gltf_with_an_embedded_buffer_loads_from_bytes() {
+        fn base64(bytes: &[u8]) -> String {
+            const ALPHABET: &[u8; 64] =
+                b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+            let mut out = String::new();
+            for group in bytes.chunks(3) {
+                let word = group
+                    .iter()
+                    .enumerate()
+                    .fold(0u32, |w, (i, &b)| w | u32::from(b) << (16 - 8 * i));
+                for k in 0..4 {
+                    out.push(if k <= group.len() {
+                        char::from(ALPHABET[(word >> (18 - 6 * k)) as usize & 63])
+                    } else {
+                        '='
+                    });
+                }
+            }
+            out
+        }
+        let bytes = fixture_bytes("right.glb");
+        let (mut json, bin) = chunks(&bytes);
+        json["buffers"][0]["uri"] = json!(format!(
+            "data:application/octet-stream;base64,{}",
+            base64(&bin)
+        ));
+        let text = serde_json::to_vec(&json).unwrap();
+        assert_eq!(
+            right_from_slice(&text).unwrap(),
+            right_from_slice(&bytes).unwrap()
+        );
     }
 
     #[test]

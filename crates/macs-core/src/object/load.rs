@@ -387,6 +387,18 @@ mod gltf_file {
         check_glb_framing(bytes)?;
         let gltf = Gltf::from_slice(bytes).map_err(|e| map_gltf_error(e, bytes.len()))?;
         let Gltf { document, blob } = gltf;
+        // Compressed geometry would otherwise read as all-zero positions.
+        if let Some(extension) = document.extensions_required().find(|e| {
+            matches!(
+                *e,
+                "KHR_draco_mesh_compression" | "EXT_meshopt_compression" | "KHR_mesh_quantization"
+            )
+        }) {
+            return Err(LoadError::Unsupported {
+                format: MeshFormat::Gltf,
+                feature: format!("required extension {extension}"),
+            });
+        }
         let buffers = load_buffers(&document, base, blob)?;
         let mut out = Geometry::default();
         for (mesh, transform) in placed_meshes(&document) {
@@ -1078,6 +1090,19 @@ l 1 8
             let result = load_gltf_bytes(&glb(case, &bin), &LoadOptions::default());
             assert!(result.is_err(), "{case}");
         }
+    }
+
+    #[test]
+    fn compressed_gltf_is_unsupported_not_garbage() {
+        let json = cube_gltf(None, 4).replacen(
+            '{',
+            r#"{"extensionsUsed":["KHR_draco_mesh_compression"],"extensionsRequired":["KHR_draco_mesh_compression"],"#,
+            1,
+        );
+        assert!(matches!(
+            load_gltf_bytes(&glb(&json, &cube_buffer()), &LoadOptions::default()),
+            Err(LoadError::Unsupported { .. } | LoadError::Parse { .. })
+        ));
     }
 
     /// Random and mutated inputs never panic (the result may be anything typed).

@@ -160,48 +160,80 @@ pub struct TrianglePoint {
 /// vectors with the offsets from the corners, so a point that lands on a vertex or an edge
 /// gets exact zeros in its barycentrics, which the sign logic relies on. The triangle must
 /// not be degenerate (zero area); such triangles have no normal and are skipped by callers.
-pub fn closest_point_on_triangle(p: DVec3, [a, b, c]: [DVec3; 3]) -> TrianglePoint {
-    let at = |barycentric: [f64; 3], point: DVec3| TrianglePoint { point, barycentric };
-    let ab = b - a;
-    let ac = c - a;
-    // Projections of p, relative to each corner, onto the two edges leaving `a`.
-    let ap = p - a;
-    let (ab_ap, ac_ap) = (ab.dot(ap), ac.dot(ap));
-    if ab_ap <= 0.0 && ac_ap <= 0.0 {
-        return at([1.0, 0.0, 0.0], a);
+///
+/// Same arithmetic, bit for bit, as the precomputed form the surfaces use internally, so a
+/// brute-force scan with this function reproduces their answers exactly.
+pub fn closest_point_on_triangle(p: DVec3, corners: [DVec3; 3]) -> TrianglePoint {
+    PreparedTriangle::new(corners).closest_point(p)
+}
+
+/// A triangle with the query-independent parts of [`closest_point_on_triangle`] done once:
+/// a query then needs two dot products with the query point instead of six.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct PreparedTriangle {
+    a: DVec3,
+    ab: DVec3,
+    ac: DVec3,
+    ab_ab: f64,
+    ab_ac: f64,
+    ac_ac: f64,
+}
+
+impl PreparedTriangle {
+    pub(crate) fn new([a, b, c]: [DVec3; 3]) -> Self {
+        let (ab, ac) = (b - a, c - a);
+        Self {
+            a,
+            ab,
+            ac,
+            ab_ab: ab.dot(ab),
+            ab_ac: ab.dot(ac),
+            ac_ac: ac.dot(ac),
+        }
     }
-    let bp = p - b;
-    let (ab_bp, ac_bp) = (ab.dot(bp), ac.dot(bp));
-    if ab_bp >= 0.0 && ac_bp <= ab_bp {
-        return at([0.0, 1.0, 0.0], b);
+
+    #[inline]
+    pub(crate) fn closest_point(&self, p: DVec3) -> TrianglePoint {
+        let at = |barycentric: [f64; 3], point: DVec3| TrianglePoint { point, barycentric };
+        let Self { a, ab, ac, .. } = *self;
+        // Projections onto the two edges leaving `a` of the offset of p from each corner;
+        // the offsets from `b` and `c` follow from the one from `a`: `b = a + ab`.
+        let ap = p - a;
+        let (ab_ap, ac_ap) = (ab.dot(ap), ac.dot(ap));
+        if ab_ap <= 0.0 && ac_ap <= 0.0 {
+            return at([1.0, 0.0, 0.0], a);
+        }
+        let (ab_bp, ac_bp) = (ab_ap - self.ab_ab, ac_ap - self.ab_ac);
+        if ab_bp >= 0.0 && ac_bp <= ab_bp {
+            return at([0.0, 1.0, 0.0], a + ab);
+        }
+        let (ab_cp, ac_cp) = (ab_ap - self.ab_ac, ac_ap - self.ac_ac);
+        if ac_cp >= 0.0 && ab_cp <= ac_cp {
+            return at([0.0, 0.0, 1.0], a + ac);
+        }
+        // Each of these is the (scaled) signed area opposite one corner of the projection
+        // of p onto the plane: a non-positive one puts p beyond the opposite edge.
+        let area_c = ab_ap * ac_bp - ab_bp * ac_ap;
+        if area_c <= 0.0 && ab_ap >= 0.0 && ab_bp <= 0.0 {
+            let t = ab_ap / (ab_ap - ab_bp);
+            return at([1.0 - t, t, 0.0], a + t * ab);
+        }
+        let area_b = ab_cp * ac_ap - ab_ap * ac_cp;
+        if area_b <= 0.0 && ac_ap >= 0.0 && ac_cp <= 0.0 {
+            let t = ac_ap / (ac_ap - ac_cp);
+            return at([1.0 - t, 0.0, t], a + t * ac);
+        }
+        let area_a = ab_bp * ac_cp - ab_cp * ac_bp;
+        let (along_b, along_c) = (ac_bp - ab_bp, ab_cp - ac_cp);
+        if area_a <= 0.0 && along_b >= 0.0 && along_c >= 0.0 {
+            let t = along_b / (along_b + along_c);
+            return at([0.0, 1.0 - t, t], a + ab + t * (ac - ab));
+        }
+        // Inside: the three areas are positive and their shares are the barycentrics.
+        let scale = 1.0 / (area_a + area_b + area_c);
+        let (v, w) = (area_b * scale, area_c * scale);
+        at([1.0 - v - w, v, w], a + v * ab + w * ac)
     }
-    let cp = p - c;
-    let (ab_cp, ac_cp) = (ab.dot(cp), ac.dot(cp));
-    if ac_cp >= 0.0 && ab_cp <= ac_cp {
-        return at([0.0, 0.0, 1.0], c);
-    }
-    // Each of these is the (scaled) signed area opposite one corner of the projection of p
-    // onto the plane: a non-positive one puts p beyond the opposite edge.
-    let area_c = ab_ap * ac_bp - ab_bp * ac_ap;
-    if area_c <= 0.0 && ab_ap >= 0.0 && ab_bp <= 0.0 {
-        let t = ab_ap / (ab_ap - ab_bp);
-        return at([1.0 - t, t, 0.0], a + t * ab);
-    }
-    let area_b = ab_cp * ac_ap - ab_ap * ac_cp;
-    if area_b <= 0.0 && ac_ap >= 0.0 && ac_cp <= 0.0 {
-        let t = ac_ap / (ac_ap - ac_cp);
-        return at([1.0 - t, 0.0, t], a + t * ac);
-    }
-    let area_a = ab_bp * ac_cp - ab_cp * ac_bp;
-    let (along_b, along_c) = (ac_bp - ab_bp, ab_cp - ac_cp);
-    if area_a <= 0.0 && along_b >= 0.0 && along_c >= 0.0 {
-        let t = along_b / (along_b + along_c);
-        return at([0.0, 1.0 - t, t], b + t * (c - b));
-    }
-    // Inside: the three areas are positive and their shares are the barycentrics.
-    let scale = 1.0 / (area_a + area_b + area_c);
-    let (v, w) = (area_b * scale, area_c * scale);
-    at([1.0 - v - w, v, w], a + v * ab + w * ac)
 }
 
 #[cfg(test)]

@@ -4,17 +4,9 @@ use std::collections::HashMap;
 
 use glam::DVec3;
 
-use super::query::{SurfaceFeature, SurfaceProjection, SurfaceQuery, closest_point_on_triangle};
+use super::query::{PreparedTriangle, SurfaceFeature, SurfaceProjection, SurfaceQuery};
 use crate::bvh::{Aabb, Bvh};
 use crate::mesh::TriMesh;
-
-/// How a barycentric triple names the feature: only exact zeros count. The closest-point
-/// routine writes exact zeros whenever it puts the point on an edge or a vertex, and when
-/// rounding makes it answer "interior" for a point that is really on an edge, the offset
-/// `p − closest` is parallel to the face normal up to that rounding, so the face normal
-/// still gives the right sign. A tolerance would only add risk: calling a near-vertex
-/// interior point a vertex swaps in a pseudonormal that need not agree with the face.
-const ON_FEATURE: f64 = 0.0;
 
 /// A closed triangle mesh with everything needed to answer [`SurfaceQuery`] exactly: a BVH
 /// over its triangles, and angle-weighted pseudonormals for the inside/outside sign.
@@ -28,10 +20,14 @@ const ON_FEATURE: f64 = 0.0;
 /// the wrong way (a point just outside a convex edge can be "behind" one of its two faces).
 /// Bærentzen and Aanæs (2005) showed that using, for an edge, the sum of its two face
 /// normals, and for a vertex, the normals of its faces weighted by their angles at the
-/// vertex, gives the correct sign for every point on a closed, consistently wound mesh.
+/// vertex, gives the correct sign for every query point, wherever its closest point lies,
+/// provided the mesh is closed and consistently wound.
 ///
-/// The mesh should be closed and welded (see [`TriMesh::topology`] and [`TriMesh::welded`]):
-/// on an open mesh, distances are still exact but the sign is only meaningful near faces.
+/// So the mesh should be closed and welded (see [`TriMesh::topology`] and
+/// [`TriMesh::welded`]): on an open mesh distances are still exact, but the sign is only
+/// meaningful where the closest point is inside a face. Degenerate (zero-area) triangles are
+/// skipped; a sliver in a closed mesh leaves its neighbours' shared edges with one-sided
+/// pseudonormals, so signs right at that edge may be wrong.
 ///
 /// # Example
 /// ```
@@ -48,8 +44,11 @@ const ON_FEATURE: f64 = 0.0;
 pub struct Surface {
     mesh: TriMesh,
     bvh: Bvh,
-    /// Corners of each triangle, copied out of the index buffer for locality.
-    corners: Vec<[DVec3; 3]>,
+    /// The indexed triangles, prepared for closest-point queries, in the BVH's leaf order
+    /// so that a query reads them sequentially (see [`Bvh::leaf_order`]).
+    leaf_triangles: Vec<PreparedTriangle>,
+    /// Position of each triangle in `leaf_triangles`; `u32::MAX` for skipped triangles.
+    leaf_slot: Vec<u32>,
     /// Unit face normals; zero for degenerate triangles, which the queries skip.
     face_normals: Vec<DVec3>,
     /// Per triangle, unit pseudonormals of its edges `(a, b)`, `(b, c)`, `(c, a)`.
@@ -85,12 +84,22 @@ impl Surface {
             })
             .collect();
         let bvh = Bvh::build(&boxes);
+        let mut leaf_slot = vec![u32::MAX; count];
+        for (slot, &t) in bvh.leaf_order().iter().enumerate() {
+            leaf_slot[t as usize] = slot as u32;
+        }
+        let leaf_triangles = bvh
+            .leaf_order()
+            .iter()
+            .map(|&t| PreparedTriangle::new(corners[t as usize]))
+            .collect();
         let edge_normals = edge_pseudonormals(&mesh, &face_normals);
         let vertex_normals = vertex_pseudonormals(&mesh, &corners, &face_normals);
         Self {
             mesh,
             bvh,
-            corners,
+            leaf_triangles,
+            leaf_slot,
             face_normals,
             edge_normals,
             vertex_normals,
@@ -126,19 +135,23 @@ impl Surface {
 
     /// Exact squared distance from `point` to triangle `t` (infinite for skipped triangles).
     fn triangle_distance_squared(&self, point: DVec3, t: u32) -> f64 {
-        let t = t as usize;
-        if self.face_normals[t] == DVec3::ZERO {
-            return f64::INFINITY;
+        match self.leaf_triangles.get(self.leaf_slot[t as usize] as usize) {
+            Some(triangle) => triangle.closest_point(point).point.distance_squared(point),
+            None => f64::INFINITY,
         }
-        closest_point_on_triangle(point, self.corners[t])
-            .point
-            .distance_squared(point)
     }
 
     /// The feature a barycentric triple lies on, and its pseudonormal.
+    ///
+    /// Only exact zeros count. The closest-point routine writes exact zeros whenever it puts
+    /// the point on an edge or a vertex; when rounding makes it answer "interior" for a point
+    /// that is really on an edge, the offset `p − closest` is parallel to the face normal up
+    /// to that rounding, so the face normal still gives the right sign. A tolerance would
+    /// only add risk: calling a near-vertex interior point a vertex swaps in a pseudonormal
+    /// that need not agree with the face's.
     fn feature_normal(&self, t: usize, barycentric: [f64; 3]) -> (SurfaceFeature, DVec3) {
         let tri = self.mesh.triangles()[t];
-        let zero = barycentric.map(|x| x <= ON_FEATURE);
+        let zero = barycentric.map(|x| x == 0.0);
         match zero {
             [false, false, false] => (SurfaceFeature::Face, self.face_normals[t]),
             [true, true, _] => self.vertex_feature(t, tri[2]),
@@ -180,7 +193,7 @@ impl SurfaceQuery for Surface {
             return SurfaceProjection::UNDEFINED;
         };
         let t = nearest.primitive as usize;
-        let closest = closest_point_on_triangle(point, self.corners[t]);
+        let closest = self.leaf_triangles[self.leaf_slot[t] as usize].closest_point(point);
         let (feature, normal) = self.feature_normal(t, closest.barycentric);
         let distance = nearest.distance_squared.sqrt();
         let is_inside = (point - closest.point).dot(normal) < 0.0;
@@ -251,6 +264,7 @@ fn vertex_pseudonormals(
 #[allow(clippy::unwrap_used, clippy::expect_used)]
 mod tests {
     use super::*;
+    use crate::object::closest_point_on_triangle;
     use crate::object::shapes::{cone, cuboid, cylinder, sphere};
     use crate::rotation::RigidTransform;
     use glam::DQuat;
