@@ -1,7 +1,9 @@
 //! The `macs` command line.
 
 mod args;
+mod capture;
 mod hand;
+mod plot;
 
 use std::process::ExitCode;
 
@@ -22,5 +24,6 @@ fn main() -> ExitCode {
 fn run(args: Args) -> anyhow::Result<()> {
     match args.command {
         Command::Hand(hand_args) => hand::run(&hand_args),
+        Command::Capture(capture_args) => capture::run(&capture_args),
     }
 }

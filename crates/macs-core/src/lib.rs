@@ -6,7 +6,9 @@
 //! will work in `f32`.
 #![warn(missing_docs)]
 
+pub mod action;
 pub mod bvh;
+pub mod data;
 pub mod export;
 pub mod hand;
 pub mod mesh;

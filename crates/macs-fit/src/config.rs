@@ -47,8 +47,12 @@ pub struct FitConfig {
     pub weights: FitWeights,
     /// A vertex is a requested contact when its contact probability exceeds this (paper: 0.5).
     pub contact_threshold: f32,
-    /// Most Levenberg–Marquardt iterations per frame and hand.
+    /// Most Levenberg–Marquardt iterations per frame and hand when warm-started from the
+    /// previous frame.
     pub max_iterations: usize,
+    /// Most iterations from a fresh start (the first frame, or a restart): the rest pose is far
+    /// from most targets, so it needs many more than a warm start.
+    pub max_fresh_iterations: usize,
     /// Stop when an accepted step lowers the cost by less than this fraction.
     pub relative_tolerance: f64,
     /// Initial Marquardt damping.
@@ -64,6 +68,7 @@ impl Default for FitConfig {
             weights: FitWeights::default(),
             contact_threshold: 0.5,
             max_iterations: 12,
+            max_fresh_iterations: 40,
             relative_tolerance: 1e-4,
             initial_damping: 1e-3,
             smoothing_sigma_frames: None,

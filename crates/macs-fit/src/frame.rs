@@ -63,18 +63,31 @@ struct Evaluation {
 }
 
 impl FrameProblem<'_> {
-    /// Minimises the cost from `start`; never returns non-finite parameters.
-    pub fn solve(&self, start: HandParams) -> (HandParams, FrameDiagnostics) {
+    /// Minimises the cost from `start` in at most `max_iterations` cost evaluations; never
+    /// returns non-finite parameters.
+    pub fn solve(
+        &self,
+        start: HandParams,
+        max_iterations: usize,
+    ) -> (HandParams, FrameDiagnostics) {
         let mut params = start;
         let mut current = self.evaluate(&params);
         let mut damping = self.config.initial_damping;
         let mut iterations = 1;
-        while iterations < self.config.max_iterations && current.equations.cost > 0.0 {
+        while iterations < max_iterations && current.equations.cost > 0.0 {
             let Some(step) = current.equations.damped_step(damping) else {
                 damping *= 10.0;
                 iterations += 1;
                 continue;
             };
+            // Converged when even the model sees nothing left to gain: at a kink of the cost (a
+            // vertex changing its nearest triangle, or crossing the surface) every trial step
+            // would otherwise be rejected until the damping gives up.
+            if current.equations.predicted_decrease(&step)
+                < self.config.relative_tolerance * current.equations.cost
+            {
+                break;
+            }
             let step: [f64; PARAM_COUNT] = step.into();
             if step.iter().any(|s| !s.is_finite()) {
                 break;
@@ -206,14 +219,17 @@ impl FrameProblem<'_> {
     }
 }
 
+/// Keypoints that move rigidly with the palm whatever the fingers do: the wrist, the thumb's
+/// CMC and the four knuckles.
+pub(crate) const PALM_KEYPOINTS: [usize; 6] = [0, 1, 5, 9, 13, 17];
+
 /// A first guess for a frame without a previous solution: the rest hand placed by Procrustes on
 /// the palm keypoints (wrist, thumb CMC and the four knuckles), which move rigidly with the hand
 /// whatever the fingers do.
 pub fn initial_params(model: &HandModel, targets: &[DVec3; KEYPOINT_COUNT]) -> HandParams {
-    const PALM: [usize; 6] = [0, 1, 5, 9, 13, 17];
     let rest = model.pose(&HandParams::default()).skeleton().keypoints();
-    let source: Vec<DVec3> = PALM.iter().map(|&k| rest[k]).collect();
-    let target: Vec<DVec3> = PALM.iter().map(|&k| targets[k]).collect();
+    let source: Vec<DVec3> = PALM_KEYPOINTS.iter().map(|&k| rest[k]).collect();
+    let target: Vec<DVec3> = PALM_KEYPOINTS.iter().map(|&k| targets[k]).collect();
     match macs_core::rotation::procrustes(&source, &target) {
         Ok(placement) => HandParams {
             translation: placement.translation,

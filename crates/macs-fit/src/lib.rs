@@ -7,6 +7,7 @@
 //! targets, will live beside it.
 #![warn(missing_docs)]
 
+pub mod capture;
 mod config;
 mod error;
 mod frame;

@@ -68,6 +68,12 @@ impl NormalEquations {
         self.cost += weight * r * r;
     }
 
+    /// The decrease of the cost that the Gauss–Newton model predicts for `step`:
+    /// `−(Jᵀr·δ + ½·δᵀJᵀJ·δ)`, times 2 because the cost is `Σ r²` rather than `½ Σ r²`.
+    pub fn predicted_decrease(&self, step: &ParamVector) -> f64 {
+        -(2.0 * self.jtr.dot(step) + (step.transpose() * self.jtj * step)[(0, 0)])
+    }
+
     /// The Levenberg–Marquardt step `−(JᵀJ + μ·D)⁻¹ Jᵀr`, with `D` the diagonal of `JᵀJ`
     /// (floored, so parameters no residual sees stay put) — Marquardt's scaling makes the damping
     /// indifferent to the mixed units of metres and radians. `None` when the system is singular.

@@ -7,7 +7,7 @@ use macs_core::rotation::RigidTransform;
 
 use crate::config::FitConfig;
 use crate::error::FitError;
-use crate::frame::{FrameDiagnostics, FrameProblem, PlacedObject, initial_params};
+use crate::frame::{FrameDiagnostics, FrameProblem, PALM_KEYPOINTS, PlacedObject, initial_params};
 use crate::smoothing::smooth_sequence;
 
 /// What a clip should look like: per-frame keypoint targets of both hands (left first), per-vertex
@@ -101,6 +101,10 @@ fn fit_hand(
             })
             .unwrap_or_default();
         let previous = results.last().map(|(p, _)| *p);
+        // Carry the previous solution along with the targets' palm: a hand that moves with a
+        // carried object then starts where it will end, and needs only a confirming step.
+        let start =
+            previous.map(|p| follow_palm(&p, &targets.keypoints[frame - 1][hand], frame_targets));
         let problem = FrameProblem {
             model,
             targets: frame_targets,
@@ -112,11 +116,16 @@ fn fit_hand(
             previous: previous.as_ref(),
             config,
         };
-        let fresh = || problem.solve(initial_params(model, frame_targets));
-        let result = match previous {
+        let fresh = || {
+            problem.solve(
+                initial_params(model, frame_targets),
+                config.max_fresh_iterations,
+            )
+        };
+        let result = match start {
             None => fresh(),
             Some(start) => {
-                let warm = problem.solve(start);
+                let warm = problem.solve(start, config.max_iterations);
                 if warm.1.keypoint_error_mm > RESTART_ERROR_MM {
                     let retry = fresh();
                     if retry.1.cost < warm.1.cost {
@@ -132,6 +141,24 @@ fn fit_hand(
         results.push(result);
     }
     results
+}
+
+/// `params` moved by the rigid motion that takes the palm keypoints of `from` onto those of `to`.
+fn follow_palm(
+    params: &HandParams,
+    from: &[DVec3; KEYPOINT_COUNT],
+    to: &[DVec3; KEYPOINT_COUNT],
+) -> HandParams {
+    let source: Vec<DVec3> = PALM_KEYPOINTS.iter().map(|&k| from[k]).collect();
+    let target: Vec<DVec3> = PALM_KEYPOINTS.iter().map(|&k| to[k]).collect();
+    match macs_core::rotation::procrustes(&source, &target) {
+        Ok(motion) => HandParams {
+            translation: motion.transform_point(params.translation),
+            rotation: (motion.rotation * params.rotation).normalize(),
+            pose: params.pose,
+        },
+        Err(_) => *params,
+    }
 }
 
 fn validate(

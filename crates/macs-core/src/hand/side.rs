@@ -16,6 +16,14 @@ impl Side {
     /// Both hands, left first.
     pub const BOTH: [Side; 2] = [Side::Left, Side::Right];
 
+    /// The other hand.
+    pub fn other(self) -> Side {
+        match self {
+            Side::Left => Side::Right,
+            Side::Right => Side::Left,
+        }
+    }
+
     /// Lower-case name, as used in files.
     pub fn name(self) -> &'static str {
         match self {

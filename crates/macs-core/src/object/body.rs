@@ -36,6 +36,9 @@ pub struct Object {
     name: String,
     surface: Surface,
     mass_kg: f64,
+    /// Cached: fitting asks for both at every iteration.
+    centroid_m: DVec3,
+    size_m: f64,
 }
 
 impl Object {
@@ -82,10 +85,18 @@ impl Object {
         mass_kg: f64,
     ) -> Result<Self, ObjectError> {
         check_mass(mass_kg)?;
+        let centroid_m = centroid(&mesh);
+        let size_m = mesh
+            .positions()
+            .iter()
+            .map(|p| p.distance(centroid_m))
+            .fold(0.0, f64::max);
         Ok(Self {
             name: name.into(),
             surface: Surface::new(mesh),
             mass_kg,
+            centroid_m,
+            size_m,
         })
     }
 
@@ -120,19 +131,14 @@ impl Object {
     /// that holds every vertex (the radius for a sphere). The networks are conditioned on
     /// mass, and this lets a grasp scale to objects that are not spheres.
     pub fn size_m(&self) -> f64 {
-        let centre = centroid(self.mesh());
-        self.mesh()
-            .positions()
-            .iter()
-            .map(|p| p.distance(centre))
-            .fold(0.0, f64::max)
+        self.size_m
     }
 
     /// The centroid of the object's mesh (see [`Object::size_m`]): the centre of mass of the
     /// enclosed solid at uniform density when the mesh encloses a volume, else the centroid
     /// of its surface.
     pub fn centroid_m(&self) -> DVec3 {
-        centroid(self.mesh())
+        self.centroid_m
     }
 }
 

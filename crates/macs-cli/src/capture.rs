@@ -1,0 +1,169 @@
+//! `macs capture`: generate the synthetic dataset, or print and plot its statistics.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use anyhow::{Context, bail};
+use indicatif::{ProgressBar, ProgressStyle};
+use macs::core::data::Dataset;
+use macs::core::hand::HandTemplate;
+use macs::fit::capture::stats::{ClipStats, MassStats, TRENDS, by_mass, clip_stats};
+use macs::fit::capture::{CaptureConfig, capture_dataset};
+use rayon::prelude::*;
+
+use crate::args::CaptureArgs;
+use crate::plot::plot_trends;
+
+pub fn run(args: &CaptureArgs) -> anyhow::Result<()> {
+    match (&args.out, &args.stats) {
+        (Some(out), None) => generate(args, out),
+        (None, Some(dir)) => stats(args, dir),
+        _ => bail!("give either --out DIR (generate) or --stats DIR (statistics)"),
+    }
+}
+
+fn config_of(args: &CaptureArgs) -> anyhow::Result<CaptureConfig> {
+    let mut config = CaptureConfig {
+        seed: args.seed,
+        takes: args.takes,
+        ..CaptureConfig::default()
+    };
+    config.clip.frames = args.frames;
+    if let Some(subjects) = &args.subjects {
+        config.subjects = subjects.clone();
+    }
+    if let Some(masses) = &args.masses {
+        config.masses_kg = masses.clone();
+    }
+    if let Some(actions) = &args.actions {
+        config.actions = actions.clone();
+    }
+    if !config.subjects.contains(&4) {
+        config.held_out_subject = config
+            .subjects
+            .last()
+            .copied()
+            .filter(|_| config.subjects.len() > 1);
+    }
+    config.held_out_takes = config.held_out_takes.min(config.takes.saturating_sub(1));
+    Ok(config)
+}
+
+fn generate(args: &CaptureArgs, out: &Path) -> anyhow::Result<()> {
+    let config = config_of(args)?;
+    if out.join("manifest.json").exists() && !args.force {
+        bail!(
+            "{} already holds a dataset; pass --force to regenerate it (clips that match are kept)",
+            out.display()
+        );
+    }
+    let total = config.jobs().len();
+    let bar = ProgressBar::new(total as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} clips, ETA {eta}")
+            .context("progress bar template")?
+            .progress_chars("=> "),
+    );
+    let generator = std::env::args().collect::<Vec<_>>().join(" ");
+    let started = std::time::Instant::now();
+    let manifest = capture_dataset(&config, out, &generator, &|done, _| {
+        bar.set_position(done as u64)
+    })
+    .with_context(|| format!("capturing into {}", out.display()))?;
+    bar.finish_and_clear();
+    let seconds = started.elapsed().as_secs_f64();
+    if args.json {
+        println!(
+            "{}",
+            serde_json::json!({
+                "out": out.display().to_string(),
+                "clips": manifest.clips.len(),
+                "seconds": seconds,
+                "seed": config.seed,
+            })
+        );
+    } else {
+        println!(
+            "{} clips ({} frames at {} fps) in {:.1} s → {}",
+            manifest.clips.len(),
+            manifest.frames,
+            manifest.fps,
+            seconds,
+            out.display()
+        );
+    }
+    Ok(())
+}
+
+fn stats(args: &CaptureArgs, dir: &Path) -> anyhow::Result<()> {
+    let dataset = Dataset::open(dir).with_context(|| format!("opening {}", dir.display()))?;
+    let template = Arc::new(HandTemplate::procedural());
+    let entries: Vec<_> = dataset.clips(None).collect();
+    let bar = ProgressBar::new(entries.len() as u64);
+    let per_clip: Vec<ClipStats> = entries
+        .par_iter()
+        .map(|entry| {
+            let clip = dataset.load(entry)?;
+            bar.inc(1);
+            Ok(clip_stats(&clip, &template))
+        })
+        .collect::<Result<_, macs::core::data::DataError>>()?;
+    bar.finish_and_clear();
+    let masses = by_mass(&per_clip);
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&masses)?);
+    } else {
+        print!("{}", markdown_table(&masses));
+    }
+    if let Some(plot) = &args.plot {
+        plot_trends(&masses, plot, args.force)
+            .with_context(|| format!("plotting to {}", plot.display()))?;
+    }
+    Ok(())
+}
+
+/// The per-mass table in Markdown, with whether each trend is monotone.
+fn markdown_table(masses: &[MassStats]) -> String {
+    let mut out = String::from("| statistic |");
+    for m in masses {
+        out += &format!(" {} kg |", m.mass_kg);
+    }
+    out += " monotone |\n|---|";
+    out += &"---:|".repeat(masses.len());
+    out += "---|\n";
+    out += "| clips |";
+    for m in masses {
+        out += &format!(" {} |", m.clips);
+    }
+    out += " |\n";
+    for trend in TRENDS {
+        let unit = if trend.unit.is_empty() {
+            String::new()
+        } else {
+            format!(" ({})", trend.unit)
+        };
+        out += &format!("| {}{unit} |", trend.name);
+        for m in masses {
+            out += &format!(" {:.3} |", (trend.value)(m));
+        }
+        let direction = if trend.increasing {
+            "increasing"
+        } else {
+            "decreasing"
+        };
+        out += &format!(
+            " {} ({direction}) |\n",
+            if trend.holds(masses) { "yes" } else { "**no**" }
+        );
+    }
+    out += "| mean max penetration (mm) |";
+    for m in masses {
+        out += &format!(" {:.2} |", m.mean_max_penetration_mm);
+    }
+    out += " |\n| frames deeper than 5 mm (%) |";
+    for m in masses {
+        out += &format!(" {:.2} |", 100.0 * m.deep_frame_share);
+    }
+    out += " |\n";
+    out
+}

@@ -1,0 +1,284 @@
+//! The capture protocol: subjects × masses × actions × takes, the held-out split, and the run
+//! that writes a whole dataset, in parallel, resumable, the same bytes for the same seed.
+
+use std::path::Path;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use macs_core::action::Action;
+use macs_core::data::{ClipEntry, DataError, Manifest, Split, SubjectEntry};
+use macs_core::hand::{HandModel, HandTemplate, Side};
+use macs_core::object::Object;
+use rayon::prelude::*;
+
+use super::record::to_clip;
+use super::subject::Subject;
+use super::take::{CaptureError, ClipSettings, TakeSpec, capture_take, take_seed};
+
+/// The paper's five sphere masses, kg.
+pub const TRAINING_MASSES_KG: [f64; 5] = [0.175, 2.0, 3.6, 3.9, 4.9];
+
+/// What to capture.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CaptureConfig {
+    /// Seed of the whole run.
+    pub seed: u64,
+    /// Subject ids (each drawn from the seed).
+    pub subjects: Vec<u32>,
+    /// Sphere masses, kg.
+    pub masses_kg: Vec<f64>,
+    /// Actions.
+    pub actions: Vec<Action>,
+    /// Takes per subject, mass and action.
+    pub takes: u32,
+    /// How each clip is recorded.
+    pub clip: ClipSettings,
+    /// The subject whose takes are all held out for evaluation.
+    pub held_out_subject: Option<u32>,
+    /// The last this many takes of every other subject are held out.
+    pub held_out_takes: u32,
+}
+
+impl Default for CaptureConfig {
+    fn default() -> Self {
+        Self {
+            seed: 2026,
+            subjects: (0..5).collect(),
+            masses_kg: TRAINING_MASSES_KG.to_vec(),
+            actions: Action::ALL.to_vec(),
+            takes: 20,
+            clip: ClipSettings::default(),
+            held_out_subject: Some(4),
+            held_out_takes: 2,
+        }
+    }
+}
+
+impl CaptureConfig {
+    /// Which split take `take` of `subject` belongs to.
+    pub fn split_of(&self, subject: u32, take: u32) -> Split {
+        if self.held_out_subject == Some(subject) {
+            Split::TestSubject
+        } else if take + self.held_out_takes >= self.takes {
+            Split::TestTake
+        } else {
+            Split::Train
+        }
+    }
+
+    /// Every take of the protocol in a fixed order.
+    pub fn jobs(&self) -> Vec<(u32, TakeSpec)> {
+        let mut jobs = Vec::new();
+        for &subject in &self.subjects {
+            for &mass_kg in &self.masses_kg {
+                for &action in &self.actions {
+                    for take in 0..self.takes {
+                        jobs.push((
+                            subject,
+                            TakeSpec {
+                                action,
+                                mass_kg,
+                                take,
+                                seed: take_seed(self.seed, subject, action, take),
+                            },
+                        ));
+                    }
+                }
+            }
+        }
+        jobs
+    }
+
+    fn validate(&self) -> Result<(), DatasetError> {
+        let bad = |reason: String| Err(DatasetError::Config(reason));
+        if self.subjects.is_empty()
+            || self.masses_kg.is_empty()
+            || self.actions.is_empty()
+            || self.takes == 0
+        {
+            return bad("at least one subject, mass, action and take are needed".into());
+        }
+        if let Some(m) = self
+            .masses_kg
+            .iter()
+            .find(|m| !(m.is_finite() && **m > 0.0))
+        {
+            return bad(format!("mass {m} kg is not a positive number"));
+        }
+        let ClipSettings {
+            frames,
+            fps,
+            radius_m,
+            ..
+        } = self.clip;
+        if frames < 4 || !(fps.is_finite() && fps > 0.0) {
+            return bad(format!("{frames} frames at {fps} fps is not a clip"));
+        }
+        if !(radius_m.is_finite() && radius_m > 0.0) {
+            return bad(format!("radius {radius_m} m is not a positive number"));
+        }
+        Ok(())
+    }
+}
+
+/// Why a capture run failed.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum DatasetError {
+    /// The configuration makes no sense.
+    #[error("invalid capture configuration: {0}")]
+    Config(String),
+    /// A take failed.
+    #[error("take {take} of subject {subject} ({action}, {mass_kg} kg): {source}")]
+    Take {
+        /// Subject.
+        subject: u32,
+        /// Action.
+        action: Action,
+        /// Mass.
+        mass_kg: f64,
+        /// Take.
+        take: u32,
+        /// Why.
+        source: CaptureError,
+    },
+    /// Reading or writing the dataset failed.
+    #[error(transparent)]
+    Data(#[from] DataError),
+    /// The output directory could not be made.
+    #[error("cannot create {path}: {source}")]
+    CreateDir {
+        /// The directory.
+        path: std::path::PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+}
+
+/// Captures the whole protocol of `config` into `dir` (clips under `dir/clips/`, then
+/// `dir/manifest.json`). Takes run in parallel; each clip is written atomically as soon as it
+/// is done, and a clip already on disk that agrees with its take is kept, so an interrupted
+/// run picks up where it stopped. `progress(done, total)` is called after every take.
+pub fn capture_dataset(
+    config: &CaptureConfig,
+    dir: &Path,
+    generator: &str,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Manifest, DatasetError> {
+    config.validate()?;
+    let clips_dir = dir.join("clips");
+    std::fs::create_dir_all(&clips_dir).map_err(|source| DatasetError::CreateDir {
+        path: clips_dir.clone(),
+        source,
+    })?;
+    let subjects: Vec<Subject> = config
+        .subjects
+        .iter()
+        .map(|&id| Subject::draw(id, config.seed))
+        .collect();
+    let template = Arc::new(HandTemplate::procedural());
+    let hands: Vec<[HandModel; 2]> = subjects
+        .iter()
+        .map(|s| {
+            let [left, right] =
+                Side::BOTH.map(|side| HandModel::new(template.clone(), side, s.hand_shape));
+            Ok::<_, DatasetError>([
+                left.map_err(|e| DatasetError::Config(e.to_string()))?,
+                right.map_err(|e| DatasetError::Config(e.to_string()))?,
+            ])
+        })
+        .collect::<Result<_, _>>()?;
+    let objects: Vec<Object> = config
+        .masses_kg
+        .iter()
+        .map(|&m| {
+            Object::sphere(config.clip.radius_m, m).map_err(|e| DatasetError::Config(e.to_string()))
+        })
+        .collect::<Result<_, _>>()?;
+    let jobs = config.jobs();
+    let done = AtomicUsize::new(0);
+    let entries: Vec<ClipEntry> = jobs
+        .par_iter()
+        .map(|(subject_id, spec)| {
+            let s = config
+                .subjects
+                .iter()
+                .position(|id| id == subject_id)
+                .unwrap_or(0);
+            let m = config
+                .masses_kg
+                .iter()
+                .position(|m| *m == spec.mass_kg)
+                .unwrap_or(0);
+            let entry = capture_one(config, dir, &subjects[s], &hands[s], &objects[m], spec);
+            progress(done.fetch_add(1, Ordering::Relaxed) + 1, jobs.len());
+            entry
+        })
+        .collect::<Result<_, _>>()?;
+    let manifest = Manifest {
+        fps: config.clip.fps,
+        frames: config.clip.frames,
+        vertex_count: hands[0][0].vertex_count(),
+        generator: generator.to_owned(),
+        seed: config.seed,
+        subjects: subjects.iter().map(subject_entry).collect(),
+        clips: entries,
+    };
+    manifest.write(dir, true)?;
+    Ok(manifest)
+}
+
+fn capture_one(
+    config: &CaptureConfig,
+    dir: &Path,
+    subject: &Subject,
+    hands: &[HandModel; 2],
+    object: &Object,
+    spec: &TakeSpec,
+) -> Result<ClipEntry, DatasetError> {
+    let split = config.split_of(subject.id, spec.take);
+    let info = macs_core::data::ClipInfo {
+        fps: config.clip.fps,
+        mass_kg: spec.mass_kg,
+        action: spec.action,
+        subject: subject.id,
+        take: spec.take,
+        seed: spec.seed,
+        object_radius_m: config.clip.radius_m,
+    };
+    let file = ClipEntry::file_name(&info);
+    let path = dir.join(&file);
+    if let Ok(existing) = macs_core::data::Clip::read_npz(&path)
+        && *existing.info() == info
+        && existing.frames() == config.clip.frames
+    {
+        return Ok(ClipEntry::of(&existing, file, split));
+    }
+    let failed = |source: CaptureError| DatasetError::Take {
+        subject: subject.id,
+        action: spec.action,
+        mass_kg: spec.mass_kg,
+        take: spec.take,
+        source,
+    };
+    let take = capture_take(subject, hands, object, spec, &config.clip).map_err(failed)?;
+    let clip = to_clip(&take, subject.id, hands, config.clip.radius_m)?;
+    clip.write_npz(&path, true)?;
+    Ok(ClipEntry::of(&clip, file, split))
+}
+
+fn subject_entry(subject: &Subject) -> SubjectEntry {
+    let parameters = match serde_json::to_value(subject) {
+        Ok(serde_json::Value::Object(mut map)) => {
+            map.remove("id");
+            map.remove("name");
+            map
+        }
+        _ => serde_json::Map::new(),
+    };
+    SubjectEntry {
+        id: subject.id,
+        name: subject.name.clone(),
+        parameters,
+    }
+}
