@@ -286,14 +286,26 @@ impl Bvh {
     pub fn nearest(
         &self,
         point: DVec3,
+        distance_squared: impl FnMut(u32) -> f64,
+    ) -> Option<Nearest> {
+        self.nearest_within(point, f64::INFINITY, distance_squared)
+    }
+
+    /// [`Bvh::nearest`] among the primitives within `radius` of `point` only: everything
+    /// farther is pruned from the start, so asking "is anything within 5 mm?" costs a fraction
+    /// of a full query when the answer is no. `None` when nothing is that near.
+    pub fn nearest_within(
+        &self,
+        point: DVec3,
+        radius: f64,
         mut distance_squared: impl FnMut(u32) -> f64,
     ) -> Option<Nearest> {
-        if self.is_empty() {
+        if self.is_empty() || radius.is_nan() {
             return None;
         }
         let mut best = Nearest {
             primitive: u32::MAX,
-            distance_squared: f64::INFINITY,
+            distance_squared: radius * radius,
         };
         // Best-first with greedy descent: from the node in hand, step straight into the
         // nearer child and queue the farther one; at a leaf (or a pruned child), take the

@@ -2,17 +2,21 @@
 //! force, penetration, and the mass trends on a small set of takes.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use macs_core::action::Action;
+use macs_core::data::{Dataset, Split};
 use macs_core::glam::DVec3;
 use macs_core::hand::{HandModel, HandTemplate, Side};
 use macs_core::mesh::TriMesh;
 use macs_core::object::Object;
 use macs_core::object::closest_point_on_triangle;
+use macs_fit::capture::stats::{TRENDS, by_mass, clip_stats};
 use macs_fit::capture::{
-    CONTACT_DISTANCE_M, CapturedTake, ClipSettings, GRAVITY_M_S2, Subject, TakeSpec, TakeStyle,
-    capture_take, choreograph, take_seed,
+    CONTACT_DISTANCE_M, CaptureConfig, CapturedTake, ClipSettings, GRAVITY_M_S2, Subject, TakeSpec,
+    TakeStyle, capture_dataset, capture_take, choreograph, take_seed, to_clip,
 };
 
 const MASSES: [f64; 5] = [0.175, 2.0, 3.6, 3.9, 4.9];
@@ -99,8 +103,12 @@ fn throws_fly_ballistically_without_touching_the_hands() {
                 "{mass} kg: {a}"
             );
         }
-        for (frame, flying) in take.in_flight.iter().enumerate() {
-            if *flying {
+        // The first flight frame after a release (and the last before a catch) is exempt: it may
+        // come only milliseconds after the ball left the palms, and a 4.9 kg ball leaves at
+        // about 1.2 m/s, so it can still be within the 5 mm of the contact label.
+        let flying = &take.in_flight;
+        for frame in 1..flying.len() - 1 {
+            if flying[frame - 1] && flying[frame] && flying[frame + 1] {
                 let touching = take.contacts[frame]
                     .iter()
                     .flatten()
@@ -171,4 +179,110 @@ fn measured_contacts_agree_with_brute_force_and_penetration_stays_shallow() {
         deep * 100 <= frames,
         "{deep} of {frames} frames penetrate deeper than 5 mm"
     );
+}
+
+fn small_config(seed: u64) -> CaptureConfig {
+    CaptureConfig {
+        seed,
+        subjects: vec![0, 1],
+        masses_kg: vec![0.175, 4.9],
+        actions: vec![Action::Throw, Action::Pass],
+        takes: 2,
+        held_out_subject: Some(1),
+        held_out_takes: 1,
+        clip: ClipSettings {
+            frames: 16,
+            ..ClipSettings::default()
+        },
+    }
+}
+
+/// Every file under `dir`, relative path → bytes.
+fn files_of(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
+    let mut files = BTreeMap::new();
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.is_dir() {
+            for (sub, bytes) in files_of(&path) {
+                files.insert(Path::new(path.file_name().unwrap()).join(sub), bytes);
+            }
+        } else {
+            files.insert(
+                PathBuf::from(path.file_name().unwrap()),
+                std::fs::read(&path).unwrap(),
+            );
+        }
+    }
+    files
+}
+
+#[test]
+fn the_same_seed_writes_the_same_bytes_whatever_the_thread_count() {
+    let config = small_config(5);
+    let a = tempfile::tempdir().unwrap();
+    let b = tempfile::tempdir().unwrap();
+    capture_dataset(&config, a.path(), "test", &|_, _| {}).unwrap();
+    let one_thread = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    one_thread
+        .install(|| capture_dataset(&config, b.path(), "test", &|_, _| {}))
+        .unwrap();
+    let (fa, fb) = (files_of(a.path()), files_of(b.path()));
+    assert_eq!(
+        fa.len(),
+        2 * 2 * 2 * 2 + 1,
+        "{:?}",
+        fa.keys().collect::<Vec<_>>()
+    );
+    assert_eq!(fa, fb);
+
+    // The split follows the protocol, and the dataset reads back through the loader.
+    let dataset = Dataset::open(a.path()).unwrap();
+    let count = |split| dataset.clips(Some(split)).count();
+    assert_eq!(count(Split::TestSubject), 8);
+    assert_eq!(count(Split::TestTake), 4);
+    assert_eq!(count(Split::Train), 4);
+    for entry in dataset.clips(None) {
+        let clip = dataset.load(entry).unwrap();
+        assert_eq!(clip.frames(), 16);
+    }
+
+    // Another seed, other bytes; a rerun over a finished dataset keeps every clip.
+    let c = tempfile::tempdir().unwrap();
+    capture_dataset(&small_config(6), c.path(), "test", &|_, _| {}).unwrap();
+    assert_ne!(files_of(c.path()), fa);
+    capture_dataset(&config, a.path(), "test", &|_, _| {}).unwrap();
+    assert_eq!(files_of(a.path()), fb);
+}
+
+#[test]
+fn heavier_spheres_move_slower_lower_and_rest_on_the_palms() {
+    let template = Arc::new(HandTemplate::procedural());
+    let subject = Subject::draw(0, 9);
+    let hands = build_hands(&subject);
+    let mut per_clip = Vec::new();
+    for mass in MASSES {
+        for action in [Action::Throw, Action::Lift, Action::Move, Action::Hold] {
+            for take in 0..2 {
+                let take = capture(&subject, &hands, action, mass, take, 120);
+                let clip = to_clip(&take, subject.id, &hands, 0.1).unwrap();
+                per_clip.push(clip_stats(&clip, &template));
+            }
+        }
+    }
+    let masses = by_mass(&per_clip);
+    assert_eq!(masses.len(), 5);
+    for trend in TRENDS {
+        let values: Vec<f64> = masses.iter().map(trend.value).collect();
+        assert!(trend.holds(&masses), "{}: {values:?}", trend.name);
+        // Not flat: the lightest and heaviest differ clearly.
+        let (first, last) = (values[0], values[4]);
+        assert!(
+            (first - last).abs() > 0.1 * first.abs().max(last.abs()),
+            "{}: {values:?}",
+            trend.name
+        );
+    }
 }

@@ -18,8 +18,8 @@ pub mod skin_weights;
 pub use anatomy::Anatomy;
 pub use dof::{DOF_COUNT, DOFS, Dof, DofKind, HandPose, PoseError};
 pub use kinematics::{FIRST_ANGLE, HandParams, PARAM_COUNT, PointJacobian, PosedSkeleton, Rig};
-pub use region::HandRegion;
 pub use model::{HandModel, HandTemplate, PosedHand, TemplateError};
+pub use region::HandRegion;
 pub use rig_import::{
     RigImportError, joint_from_rig_name, load_rigged_hand, load_rigged_hand_from_slice,
 };

@@ -133,6 +133,17 @@ impl Surface {
             .collect()
     }
 
+    /// Whether some triangle lies within `radius_m` of `point` (object frame). Much cheaper
+    /// than a full projection when the answer is no, which is the common case when labelling
+    /// contacts.
+    pub fn local_is_within(&self, point: DVec3, radius_m: f64) -> bool {
+        self.bvh
+            .nearest_within(point, radius_m, |t| {
+                self.triangle_distance_squared(point, t)
+            })
+            .is_some()
+    }
+
     /// Exact squared distance from `point` to triangle `t` (infinite for skipped triangles).
     fn triangle_distance_squared(&self, point: DVec3, t: u32) -> f64 {
         match self.leaf_triangles.get(self.leaf_slot[t as usize] as usize) {

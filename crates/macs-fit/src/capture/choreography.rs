@@ -392,8 +392,7 @@ impl Planner {
             spin: style.spin_axis * (style.spin_ratio * speed / 0.1),
         });
         for schedule in &mut self.schedules {
-            // The fingers start opening just before the ball leaves, so that they are clear of
-            // it by the first frame of the flight.
+            // The fingers start opening just before the ball leaves.
             schedule.then(
                 release_s - 0.5 * RELEASE_TRANSITION_S,
                 HandRole::Open,

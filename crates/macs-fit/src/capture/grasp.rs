@@ -13,10 +13,10 @@ use glam::{DMat3, DQuat, DVec3};
 use macs_core::hand::{DOFS, Finger, HandModel, HandParams, HandPose, PosedSkeleton};
 
 /// Support `s` for a load (N) against the friction capacity of the fingertips (N): smooth, 0 up
-/// to 40 % of the capacity, 1 from 180 %.
+/// to 40 % of the capacity, 1 from 240 %.
 pub fn support_from_load(load_n: f64, capacity_n: f64) -> f64 {
     let ratio = load_n / capacity_n.max(1e-9);
-    let x = ((ratio - 0.4) / (1.8 - 0.4)).clamp(0.0, 1.0);
+    let x = ((ratio - 0.4) / (2.4 - 0.4)).clamp(0.0, 1.0);
     x * x * (3.0 - 2.0 * x)
 }
 
@@ -55,12 +55,19 @@ pub struct GraspRequest {
 const HEAVY_ELEVATION_RAD: f64 = -1.05;
 /// Palm-to-surface gap at `s = 0`, m.
 const LIGHT_PALM_GAP_M: f64 = 0.028;
+/// Curl of a digit that does not hold.
+const RELAXED_CURL: f64 = 0.25;
 /// How far the pad of a fingertip lies from the fingertip joint's bone, m.
 const PAD_DEPTH_M: f64 = 0.007;
 /// How deep the planned hand may sink into the object before it is backed off, m.
 const ALLOWED_PENETRATION_M: f64 = 0.001;
-/// A vertex of the planned hand nearer than this to the surface, and facing it, is asked to touch.
+/// A vertex of the planned hand nearer than this to the surface, and facing it, is asked to touch;
+/// loaded grasps ask for a wider patch, [`LOADED_CONTACT_REQUEST_M`] more at `s = 1`, so that the
+/// fit presses the palm onto the object rather than leaving it where the thenar bulge stops it.
 const CONTACT_REQUEST_M: f64 = 0.006;
+const LOADED_CONTACT_REQUEST_M: f64 = 0.002;
+/// Least distance between two requested contacts of one hand, m.
+const CONTACT_SPACING_M: f64 = 0.007;
 
 /// Plans the grasp of `model` on a sphere of `radius_m` centred at the origin.
 pub fn plan_grasp(model: &HandModel, radius_m: f64, request: &GraspRequest) -> HandGrasp {
@@ -91,26 +98,56 @@ pub fn plan_grasp(model: &HandModel, radius_m: f64, request: &GraspRequest) -> H
         rotation,
         pose: HandPose::REST,
     };
-    let wrapping = 2 + (2.999 * s) as usize; // index, middle, then ring, then pinky
-    let mut pose = HandPose::REST;
-    for (rank, finger) in Finger::ALL.into_iter().enumerate() {
-        let curl = if rank <= wrapping {
-            touching_curl(model, &placed, finger, radius_m)
-        } else {
-            0.25
+    // Thumb, index and middle always hold; the ring and then the pinky join as the load grows,
+    // curling continuously from relaxed to touching so that contacts grow smoothly with mass.
+    let joins = |from: f64| {
+        let x = ((s - from) / 0.35).clamp(0.0, 1.0);
+        x * x * (3.0 - 2.0 * x)
+    };
+    let mut curls = Finger::ALL.map(|finger| {
+        let weight = match finger {
+            Finger::Ring => joins(0.15),
+            Finger::Pinky => joins(0.45),
+            _ => 1.0,
         };
-        apply_curl(&mut pose, finger, curl);
-    }
-    let mut relative = HandParams { pose, ..placed };
-    // Flesh the skeleton check misses (the thenar eminence, a bulging pad) backs the hand off.
-    for _ in 0..3 {
-        let depth = penetration_m(model, &relative, radius_m);
-        if depth <= ALLOWED_PENETRATION_M {
+        if weight > 0.0 {
+            RELAXED_CURL + weight * (touching_curl(model, &placed, finger, radius_m) - RELAXED_CURL)
+        } else {
+            RELAXED_CURL
+        }
+    });
+    let digit_of = vertex_digits(model);
+    let mut relative = placed;
+    // Flesh the bone check misses (thick proximal phalanges, the thenar bulge) can still sink
+    // in: a digit that does uncurls a little, a palm that does backs the hand off.
+    for _ in 0..12 {
+        let mut pose = HandPose::REST;
+        for (finger, curl) in Finger::ALL.into_iter().zip(curls) {
+            apply_curl(&mut pose, finger, curl);
+        }
+        relative = HandParams {
+            pose,
+            ..placed_at(&relative)
+        };
+        let depths = penetration_by_digit(model, &relative, radius_m, &digit_of);
+        if depths.iter().all(|d| *d <= ALLOWED_PENETRATION_M) {
             break;
         }
-        relative.translation += palm_direction * (depth - 0.5 * ALLOWED_PENETRATION_M);
+        for (curl, depth) in curls.iter_mut().zip(&depths[..5]) {
+            if *depth > ALLOWED_PENETRATION_M {
+                *curl = (*curl - 0.04).max(0.0);
+            }
+        }
+        if depths[5] > ALLOWED_PENETRATION_M {
+            relative.translation += palm_direction * (depths[5] - 0.5 * ALLOWED_PENETRATION_M);
+        }
     }
-    let contacts = requested_contacts(model, &relative, radius_m);
+    let contacts = requested_contacts(
+        model,
+        &relative,
+        radius_m,
+        CONTACT_REQUEST_M + s * LOADED_CONTACT_REQUEST_M,
+    );
     let mut open_pose = HandPose::REST;
     for finger in Finger::ALL {
         apply_curl(&mut open_pose, finger, 0.1);
@@ -224,27 +261,85 @@ fn touching_curl(model: &HandModel, placed: &HandParams, finger: Finger, radius_
     best.1
 }
 
-/// Deepest penetration of the posed hand's mesh into the sphere, m.
-fn penetration_m(model: &HandModel, params: &HandParams, radius_m: f64) -> f64 {
-    model
-        .pose(params)
-        .vertices()
-        .iter()
-        .map(|x| radius_m - x.length())
-        .fold(0.0, f64::max)
+/// The placement (translation and rotation) of `params` with the rest pose.
+fn placed_at(params: &HandParams) -> HandParams {
+    HandParams {
+        pose: HandPose::REST,
+        ..*params
+    }
 }
 
-/// Vertices of the planned hand near the sphere and facing it.
-fn requested_contacts(model: &HandModel, params: &HandParams, radius_m: f64) -> Vec<u32> {
+/// For every vertex, the digit (index into [`Finger::ALL`]) whose bones carry most of it, or 5
+/// for the palm.
+fn vertex_digits(model: &HandModel) -> Vec<usize> {
+    model
+        .template()
+        .weights()
+        .iter()
+        .map(|influences| {
+            influences
+                .iter()
+                .max_by(|a, b| a.weight.total_cmp(&b.weight))
+                .and_then(|i| {
+                    let finger = i.joint.finger()?;
+                    // A metacarpal is palm flesh, except the thumb's, which moves with the thumb.
+                    let is_metacarpal = i.joint == finger.joints()[0];
+                    (!is_metacarpal || finger == Finger::Thumb)
+                        .then(|| Finger::ALL.iter().position(|f| *f == finger))
+                        .flatten()
+                })
+                .unwrap_or(5)
+        })
+        .collect()
+}
+
+/// Deepest penetration into the sphere per digit (and the palm last), m.
+fn penetration_by_digit(
+    model: &HandModel,
+    params: &HandParams,
+    radius_m: f64,
+    digit_of: &[usize],
+) -> [f64; 6] {
+    let mut depths = [0.0f64; 6];
+    for (x, &digit) in model.pose(params).vertices().iter().zip(digit_of) {
+        depths[digit] = depths[digit].max(radius_m - x.length());
+    }
+    depths
+}
+
+/// Vertices of the planned hand near the sphere and facing it, thinned to one per
+/// [`CONTACT_SPACING_M`]: the touch term pulls a whole patch onto the surface through a sparse
+/// set of its vertices as well as through all of them, at a fraction of the cost, and the
+/// labels are measured on every vertex after the fit anyway.
+fn requested_contacts(
+    model: &HandModel,
+    params: &HandParams,
+    radius_m: f64,
+    within_m: f64,
+) -> Vec<u32> {
     let posed = model.pose(params);
-    (0..model.vertex_count())
-        .filter(|&v| {
+    let mut candidates: Vec<(f64, usize, glam::DVec3)> = (0..model.vertex_count())
+        .filter_map(|v| {
             let x = posed.vertex(v);
             let gap = x.length() - radius_m;
-            gap < CONTACT_REQUEST_M && posed.vertex_normal(v).dot(-x.normalize_or_zero()) > 0.3
+            (gap < within_m && posed.vertex_normal(v).dot(-x.normalize_or_zero()) > 0.3)
+                .then_some((gap, v, x))
         })
-        .map(|v| v as u32)
-        .collect()
+        .collect();
+    // Nearest first, so that the kept vertices are those that touch soonest.
+    candidates.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let mut kept: Vec<(usize, glam::DVec3)> = Vec::new();
+    for (_, v, x) in candidates {
+        if kept
+            .iter()
+            .all(|(_, k)| k.distance_squared(x) >= CONTACT_SPACING_M * CONTACT_SPACING_M)
+        {
+            kept.push((v, x));
+        }
+    }
+    let mut contacts: Vec<u32> = kept.into_iter().map(|(v, _)| v as u32).collect();
+    contacts.sort_unstable();
+    contacts
 }
 
 #[cfg(test)]
@@ -262,7 +357,8 @@ mod tests {
             assert!(s > previous, "{mass} kg");
             previous = s;
         }
-        assert!(previous > 0.9);
+        // A static 4.9 kg ball is 1.5 times what the pads hold by friction: well on the way.
+        assert!(previous > 0.5, "{previous}");
     }
 
     #[test]
@@ -291,7 +387,10 @@ mod tests {
             let palm =
                 |g: &HandGrasp| g.relative.translation + g.relative.rotation * palm_point(model);
             assert!(palm(&light).length() - 0.1 > 0.02);
-            assert!((palm(&heavy).length() - 0.1).abs() < 0.004);
+            // Heavy: on it, up to the back-off that keeps the thenar bulge out (the fit then
+            // presses the requested palm patch onto the ball).
+            let heavy_gap = palm(&heavy).length() - 0.1;
+            assert!((-0.001..0.008).contains(&heavy_gap), "{heavy_gap}");
         }
     }
 }

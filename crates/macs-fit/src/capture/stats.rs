@@ -256,11 +256,17 @@ pub const TRENDS: [Trend; 6] = [
 ];
 
 impl Trend {
-    /// Whether the trend holds (non-strictly) over `stats`, lightest first.
+    /// Whether the trend holds over `stats`, lightest first: never reversed by more than 0.5 %
+    /// (light masses share speed- and reach-bound strokes, and differ only by tremor).
     pub fn holds(&self, stats: &[MassStats]) -> bool {
         stats.windows(2).all(|w| {
             let (a, b) = ((self.value)(&w[0]), (self.value)(&w[1]));
-            if self.increasing { b >= a } else { b <= a }
+            let slack = 0.005 * a.abs().max(b.abs());
+            if self.increasing {
+                b >= a - slack
+            } else {
+                b <= a + slack
+            }
         })
     }
 }

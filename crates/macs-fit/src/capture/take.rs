@@ -234,14 +234,19 @@ pub fn capture_take(
 }
 
 /// Which of `vertices` lie within [`CONTACT_DISTANCE_M`] of the object's surface or inside it.
+///
+/// A bounded query answers most vertices ("a triangle within 5 mm?"); only the rest near the
+/// object need the signed distance, to catch those sunk deeper than 5 mm.
 pub fn touching(object: &Object, pose: &RigidTransform, vertices: &[DVec3]) -> Vec<bool> {
-    let centre = pose.transform_point(object.centroid_m());
     let reach = object.size_m() + CONTACT_DISTANCE_M;
+    let surface = object.surface();
     vertices
         .iter()
         .map(|&x| {
-            x.distance_squared(centre) <= reach * reach
-                && object.surface().signed_distance(pose, x) <= CONTACT_DISTANCE_M
+            let local = pose.inverse_transform_point(x);
+            local.distance_squared(object.centroid_m()) <= reach * reach
+                && (surface.local_is_within(local, CONTACT_DISTANCE_M)
+                    || surface.local_signed_distance(local) <= CONTACT_DISTANCE_M)
         })
         .collect()
 }
