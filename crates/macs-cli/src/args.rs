@@ -46,7 +46,7 @@ pub struct CaptureArgs {
     #[arg(long, value_delimiter = ',')]
     pub subjects: Option<Vec<u32>>,
     /// Sphere masses in kg, comma-separated (default the paper's 0.175,2,3.6,3.9,4.9).
-    #[arg(long, value_delimiter = ',')]
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     pub masses: Option<Vec<f64>>,
     /// Actions, comma-separated (default all six).
     #[arg(long, value_delimiter = ',')]

@@ -1,8 +1,10 @@
-//! Renders the procedural rest hand to `docs/img/hand_rest.png`: the back of the hand on the
-//! left, the palm on the right, so a person can see at a glance that it is a hand.
+//! Renders the procedural hand: the rest mesh to `docs/img/hand_rest.png` (the back of the hand
+//! on the left, the palm on the right) and the posed model at rest, in a fist and in a pinch to
+//! `docs/img/hand_poses.png` (three-quarter palmar views), so a person can see at a glance that
+//! it is a hand and that it articulates like one.
 //!
 //! ```text
-//! cargo run -p macs-core --example hand_mesh_png [-- OUTPUT.png]
+//! cargo build --workspace --examples && ./target/debug/examples/hand_mesh_png [OUTPUT_DIR]
 //! ```
 //!
 //! The rasteriser is a deliberately tiny z-buffer (orthographic views, Lambert shading with a
@@ -16,6 +18,7 @@ use std::time::Instant;
 use glam::DVec3;
 use macs_core::hand::anatomy::Anatomy;
 use macs_core::hand::mesh_gen::try_build_rest_mesh;
+use macs_core::hand::{HandModel, HandParams, HandPose};
 use macs_core::mesh::TriMesh;
 
 /// Pixels per metre: a 21 cm hand fills most of a 900-pixel-high panel.
@@ -33,12 +36,12 @@ struct View {
 }
 
 fn main() -> Result<(), Box<dyn Error>> {
-    let output = std::env::args_os()
+    let dir = std::env::args_os()
         .nth(1)
         .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../docs/img/hand_rest.png")
-        });
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../docs/img"));
+    std::fs::create_dir_all(&dir)?;
+    let output = dir.join("hand_rest.png");
     let started = Instant::now();
     let mesh = try_build_rest_mesh(&Anatomy::canonical())?;
     println!(
@@ -62,14 +65,39 @@ fn main() -> Result<(), Box<dyn Error>> {
             forward: DVec3::Z,
         },
     ];
-    let centre = {
-        let b = mesh.bounds();
-        b.center()
+    let centre = mesh.bounds().center();
+    let panels: Vec<_> = views
+        .iter()
+        .map(|view| render(&mesh, view, centre))
+        .collect();
+    save(&panels, &output)?;
+
+    // The posed model in a three-quarter palmar view: palm towards the viewer, turned a little.
+    let [_, right] = HandModel::procedural_pair()?;
+    let forward = DVec3::new(0.7, 0.0, 1.0).normalize();
+    let view = View {
+        right: forward.cross(DVec3::Y).normalize(),
+        up: DVec3::Y,
+        forward,
     };
+    let mut panels = Vec::new();
+    for pose in [HandPose::REST, HandPose::fist(), HandPose::pinch()] {
+        let posed = right.pose(&HandParams {
+            pose,
+            ..HandParams::default()
+        });
+        let mesh = posed.mesh()?;
+        panels.push(render(&mesh, &view, mesh.bounds().center()));
+    }
+    save(&panels, &dir.join("hand_poses.png"))?;
+    Ok(())
+}
+
+/// Writes panels side by side, gamma-encoded.
+fn save(panels: &[Vec<[f64; 3]>], output: &std::path::Path) -> Result<(), Box<dyn Error>> {
     let [w, h] = PANEL;
-    let mut image = image::RgbImage::new((w * views.len()) as u32, h as u32);
-    for (n, view) in views.iter().enumerate() {
-        let pixels = render(&mesh, view, centre);
+    let mut image = image::RgbImage::new((w * panels.len()) as u32, h as u32);
+    for (n, pixels) in panels.iter().enumerate() {
         for y in 0..h {
             for x in 0..w {
                 let rgb = pixels[y * w + x]
@@ -78,10 +106,7 @@ fn main() -> Result<(), Box<dyn Error>> {
             }
         }
     }
-    if let Some(dir) = output.parent() {
-        std::fs::create_dir_all(dir)?;
-    }
-    image.save(&output)?;
+    image.save(output)?;
     println!("wrote {}", output.canonicalize()?.display());
     Ok(())
 }

@@ -9,6 +9,7 @@
 pub mod action;
 pub mod bvh;
 pub mod data;
+pub mod diffusion;
 pub mod export;
 pub mod hand;
 pub mod mesh;

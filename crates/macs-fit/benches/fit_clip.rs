@@ -1,6 +1,6 @@
 //! Fitting a 120-frame two-hand clip: both hands hold an object from its sides while it is
 //! lifted and turned, with millimetre noise on the keypoints so every frame has work to do.
-//! Against the default sphere (target ≤ 100 ms) and a 10k-triangle cylinder (≤ 250 ms).
+//! Against the default sphere (target ≤ 100 ms) and a 10k-triangle ellipsoid (≤ 250 ms).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::sync::Arc;
@@ -8,7 +8,8 @@ use std::sync::Arc;
 use criterion::{Criterion, criterion_group, criterion_main};
 use macs_core::glam::{DQuat, DVec3};
 use macs_core::hand::{HandModel, HandParams, HandPose, HandShape, HandTemplate, Side};
-use macs_core::object::{Object, SurfaceQuery, shapes};
+use macs_core::mesh::TriMesh;
+use macs_core::object::{Object, SurfaceQuery};
 use macs_core::rotation::RigidTransform;
 use macs_fit::{FitConfig, SequenceTargets, fit_sequence};
 use rand::{Rng, SeedableRng};
@@ -94,19 +95,67 @@ fn build_clip(hands: &[HandModel; 2], object: &Object, reach_m: f64) -> Sequence
     targets
 }
 
+/// A closed ellipsoid of 10 000 well-shaped triangles (100 longitudes × 51 latitude rings). A
+/// 10k-triangle cylinder made of 0.2 m slivers would measure the BVH's worst case, not fitting.
+fn ellipsoid_mesh(radii: DVec3) -> TriMesh {
+    const SEGMENTS: u32 = 100;
+    const RINGS: u32 = 51;
+    let mut positions = vec![DVec3::new(0.0, radii.y, 0.0)];
+    for ring in 1..RINGS {
+        let polar = std::f64::consts::PI * f64::from(ring) / f64::from(RINGS);
+        for segment in 0..SEGMENTS {
+            let azimuth = std::f64::consts::TAU * f64::from(segment) / f64::from(SEGMENTS);
+            positions.push(DVec3::new(
+                radii.x * polar.sin() * azimuth.cos(),
+                radii.y * polar.cos(),
+                -radii.z * polar.sin() * azimuth.sin(),
+            ));
+        }
+    }
+    positions.push(DVec3::new(0.0, -radii.y, 0.0));
+    let bottom = positions.len() as u32 - 1;
+    let at = |ring: u32, segment: u32| 1 + (ring - 1) * SEGMENTS + segment % SEGMENTS;
+    let mut triangles = Vec::new();
+    for s in 0..SEGMENTS {
+        triangles.push([0, at(1, s), at(1, s + 1)]);
+        triangles.push([bottom, at(RINGS - 1, s + 1), at(RINGS - 1, s)]);
+        for ring in 1..RINGS - 1 {
+            let (a, b, c, d) = (
+                at(ring, s),
+                at(ring, s + 1),
+                at(ring + 1, s),
+                at(ring + 1, s + 1),
+            );
+            triangles.push([a, c, d]);
+            triangles.push([a, d, b]);
+        }
+    }
+    let mesh = TriMesh::new(positions.clone(), triangles.clone()).unwrap();
+    if mesh.signed_volume() > 0.0 {
+        mesh
+    } else {
+        let flipped = triangles.into_iter().map(|[a, b, c]| [a, c, b]).collect();
+        TriMesh::new(positions, flipped).unwrap()
+    }
+}
+
 fn bench_fit(c: &mut Criterion) {
     let template = Arc::new(HandTemplate::procedural());
     let hands = Side::BOTH
         .map(|side| HandModel::new(template.clone(), side, HandShape::CANONICAL).unwrap());
     let sphere = Object::sphere(0.1, 2.0).unwrap();
-    let cylinder =
-        Object::from_mesh("cylinder", shapes::cylinder(0.08, 0.2, 2500).unwrap(), 2.0).unwrap();
+    let ellipsoid = Object::from_mesh(
+        "ellipsoid",
+        ellipsoid_mesh(DVec3::new(0.08, 0.12, 0.08)),
+        2.0,
+    )
+    .unwrap();
     let config = FitConfig::default();
     let mut group = c.benchmark_group("fit_sequence_120_frames");
     group.sample_size(10);
     for (name, object, reach) in [
         ("sphere_1280_tris", &sphere, 0.1),
-        ("cylinder_10k_tris", &cylinder, 0.08),
+        ("ellipsoid_10k_tris", &ellipsoid, 0.08),
     ] {
         let targets = build_clip(&hands, object, reach);
         let fitted = fit_sequence(&hands, Some(object), &targets, &config).unwrap();

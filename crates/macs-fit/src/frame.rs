@@ -183,15 +183,19 @@ impl FrameProblem<'_> {
                 }
             }
             // L_col (Eq. 18): every vertex inside the object back to the surface. A vertex
-            // outside the bounding sphere cannot be inside, which spares most queries.
-            let centre = placed.pose.transform_point(placed.object.centroid_m());
-            let reach = placed.object.size_m();
+            // outside the object's box or its bounding sphere (in its frame) cannot be inside,
+            // which spares most queries, and above all the slow ones far from the surface.
+            let bounds = placed.object.bounds_m();
+            let (centre, reach) = (placed.object.centroid_m(), placed.object.size_m());
             for v in 0..self.model.vertex_count() {
                 let x = posed.vertex(v);
-                if x.distance_squared(centre) > reach * reach {
+                let local = placed.pose.inverse_transform_point(x);
+                if bounds.distance_squared_to(local) > 0.0
+                    || local.distance_squared(centre) > reach * reach
+                {
                     continue;
                 }
-                let hit = surface.project_point(&placed.pose, x);
+                let hit = surface.project_local_point(local).transformed(&placed.pose);
                 if hit.is_inside {
                     max_penetration_m = max_penetration_m.max(hit.distance);
                     if weights.collision > 0.0 {

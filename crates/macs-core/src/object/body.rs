@@ -1,5 +1,6 @@
 //! An object the hands manipulate: a named surface with a mass.
 
+use crate::bvh::Aabb;
 use glam::{DVec3, DVec4};
 
 use super::query::{SurfaceProjection, SurfaceQuery};
@@ -39,6 +40,7 @@ pub struct Object {
     /// Cached: fitting asks for both at every iteration.
     centroid_m: DVec3,
     size_m: f64,
+    bounds_m: Aabb,
 }
 
 impl Object {
@@ -91,12 +93,14 @@ impl Object {
             .iter()
             .map(|p| p.distance(centroid_m))
             .fold(0.0, f64::max);
+        let bounds_m = mesh.bounds();
         Ok(Self {
             name: name.into(),
             surface: Surface::new(mesh),
             mass_kg,
             centroid_m,
             size_m,
+            bounds_m,
         })
     }
 
@@ -139,6 +143,12 @@ impl Object {
     /// of its surface.
     pub fn centroid_m(&self) -> DVec3 {
         self.centroid_m
+    }
+
+    /// The axis-aligned box of the mesh in the object's frame: a point outside it cannot be
+    /// inside the object, which spares most collision queries.
+    pub fn bounds_m(&self) -> Aabb {
+        self.bounds_m
     }
 }
 

@@ -238,13 +238,15 @@ pub fn capture_take(
 /// A bounded query answers most vertices ("a triangle within 5 mm?"); only the rest near the
 /// object need the signed distance, to catch those sunk deeper than 5 mm.
 pub fn touching(object: &Object, pose: &RigidTransform, vertices: &[DVec3]) -> Vec<bool> {
+    let bounds = object.bounds_m();
     let reach = object.size_m() + CONTACT_DISTANCE_M;
     let surface = object.surface();
     vertices
         .iter()
         .map(|&x| {
             let local = pose.inverse_transform_point(x);
-            local.distance_squared(object.centroid_m()) <= reach * reach
+            bounds.distance_squared_to(local) <= CONTACT_DISTANCE_M * CONTACT_DISTANCE_M
+                && local.distance_squared(object.centroid_m()) <= reach * reach
                 && (surface.local_is_within(local, CONTACT_DISTANCE_M)
                     || surface.local_signed_distance(local) <= CONTACT_DISTANCE_M)
         })

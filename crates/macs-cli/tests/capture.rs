@@ -1,0 +1,82 @@
+//! `macs capture` end to end: a tiny dataset, its statistics and plot, and the refusals.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::path::Path;
+use std::process::Command;
+
+/// Runs `macs` with `args` in `dir`; returns (success, stdout, stderr).
+fn macs(dir: &Path, args: &[&str]) -> (bool, String, String) {
+    let output = Command::new(env!("CARGO_BIN_EXE_macs"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .unwrap();
+    (
+        output.status.success(),
+        String::from_utf8_lossy(&output.stdout).into_owned(),
+        String::from_utf8_lossy(&output.stderr).into_owned(),
+    )
+}
+
+const TINY: [&str; 8] = [
+    "--takes",
+    "1",
+    "--subjects",
+    "0",
+    "--masses",
+    "0.175,4.9",
+    "--actions",
+    "hold,lift",
+];
+
+#[test]
+fn captures_a_tiny_dataset_and_reports_its_trends() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut args = vec!["capture", "--out", "data", "--frames", "8", "--json"];
+    args.extend(TINY);
+    let (ok, stdout, stderr) = macs(dir.path(), &args);
+    assert!(ok, "{stderr}");
+    let summary: serde_json::Value = serde_json::from_str(stdout.trim()).unwrap();
+    assert_eq!(summary["clips"], 4);
+    assert!(dir.path().join("data/manifest.json").is_file());
+
+    // Again without --force: refused, and the dataset is left alone.
+    let (ok, _, stderr) = macs(dir.path(), &args);
+    assert!(!ok);
+    assert!(stderr.contains("--force"), "{stderr}");
+
+    let (ok, stdout, stderr) = macs(
+        dir.path(),
+        &["capture", "--stats", "data", "--plot", "trends.png"],
+    );
+    assert!(ok, "{stderr}");
+    assert!(
+        stdout.contains("peak speed") && stdout.contains("monotone"),
+        "{stdout}"
+    );
+    let png = std::fs::read(dir.path().join("trends.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+}
+
+#[test]
+fn bad_requests_fail_with_a_message_and_write_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    for (args, expected) in [
+        (vec!["capture", "--out", "a", "--masses", "-1"], "mass"),
+        (vec!["capture", "--out", "b", "--masses", "nan"], "mass"),
+        (
+            vec!["capture", "--out", "c", "--actions", "juggle"],
+            "unknown action",
+        ),
+        (vec!["capture", "--out", "d", "--takes", "0"], "take"),
+        (vec!["capture", "--stats", "missing"], "missing"),
+        (vec!["capture"], "--out"),
+    ] {
+        let (ok, _, stderr) = macs(dir.path(), &args);
+        assert!(!ok, "{args:?} succeeded");
+        assert!(stderr.contains(expected), "{args:?}: {stderr}");
+    }
+    for name in ["a", "b", "c", "d"] {
+        assert!(!dir.path().join(name).join("manifest.json").exists());
+    }
+}
