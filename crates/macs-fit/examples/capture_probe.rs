@@ -9,8 +9,8 @@ use std::time::Instant;
 use macs_core::action::Action;
 use macs_core::hand::{HandModel, HandTemplate, Side};
 use macs_core::object::Object;
-use macs_fit::FitConfig;
 use macs_fit::capture::{ClipSettings, Subject, TakeSpec, capture_take, take_seed};
+use macs_fit::{FitConfig, FrameDiagnostics};
 
 fn main() {
     let subject = Subject::draw(0, 1);
@@ -68,37 +68,21 @@ fn main() {
                 .iter()
                 .map(|c| c[0].iter().chain(&c[1]).filter(|b| **b).count())
                 .sum();
-            let pen = take
-                .frames
-                .iter()
-                .map(|f| {
-                    f.diagnostics[0]
-                        .max_penetration_mm
-                        .max(f.diagnostics[1].max_penetration_mm)
-                })
-                .fold(0.0, f64::max);
+            // The worst of both hands over `frames`, for one diagnostic.
+            let worst = |frames: &[macs_fit::FittedFrame], of: fn(&FrameDiagnostics) -> f64| {
+                frames
+                    .iter()
+                    .flat_map(|f| f.diagnostics.iter().map(of))
+                    .fold(0.0, f64::max)
+            };
+            let pen = worst(&take.frames, |d| d.max_penetration_mm);
+            let pen_late = worst(&take.frames[1..], |d| d.max_penetration_mm);
+            let kp = worst(&take.frames, |d| d.keypoint_error_mm);
             let deep = take
                 .frames
                 .iter()
                 .filter(|f| f.diagnostics.iter().any(|d| d.max_penetration_mm > 5.0))
                 .count();
-            let pen_late = take.frames[1..]
-                .iter()
-                .map(|f| {
-                    f.diagnostics[0]
-                        .max_penetration_mm
-                        .max(f.diagnostics[1].max_penetration_mm)
-                })
-                .fold(0.0, f64::max);
-            let kp = take
-                .frames
-                .iter()
-                .map(|f| {
-                    f.diagnostics[0]
-                        .keypoint_error_mm
-                        .max(f.diagnostics[1].keypoint_error_mm)
-                })
-                .fold(0.0, f64::max);
             let iters: usize = take
                 .frames
                 .iter()

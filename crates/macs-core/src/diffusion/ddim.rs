@@ -130,12 +130,9 @@ pub fn sample_ddim<const D: usize>(
 #[cfg(test)]
 #[allow(clippy::unwrap_used, clippy::expect_used)]
 mod tests {
+    use super::super::test_support::values;
     use super::super::{DdpmOptions, sample_ddpm};
     use super::*;
-
-    fn values<const D: usize>(tensor: Tensor<D>) -> Vec<f32> {
-        tensor.into_data().try_into_vec::<f32>().unwrap()
-    }
 
     #[test]
     fn timesteps_are_spread_evenly_and_include_both_ends() {

@@ -93,14 +93,11 @@ pub fn sample_ddpm<const D: usize>(
 #[cfg(test)]
 #[allow(clippy::unwrap_used, clippy::expect_used)]
 mod tests {
+    use super::super::test_support::values;
     use super::*;
 
     fn options(variance: DdpmVariance, clip_x0: Option<ClipRange>) -> DdpmOptions {
         DdpmOptions { variance, clip_x0 }
-    }
-
-    fn values<const D: usize>(tensor: Tensor<D>) -> Vec<f32> {
-        tensor.into_data().try_into_vec::<f32>().unwrap()
     }
 
     #[test]

@@ -136,14 +136,11 @@ pub(crate) fn check_same_shape(expected: &[usize], got: &[usize]) -> Result<(), 
 #[cfg(test)]
 #[allow(clippy::unwrap_used, clippy::expect_used)]
 mod tests {
+    use super::super::test_support::values;
     use burn::tensor::Device;
 
     use super::super::NoiseSource;
     use super::*;
-
-    fn values<const D: usize>(tensor: Tensor<D>) -> Vec<f32> {
-        tensor.into_data().try_into_vec::<f32>().unwrap()
-    }
 
     #[test]
     fn noising_matches_the_formula_elementwise_for_rank_3_and_4() {

@@ -45,6 +45,8 @@ mod forward;
 mod noise_source;
 mod predictor;
 mod schedule;
+#[cfg(test)]
+mod test_support;
 
 pub use beta_schedule::BetaSchedule;
 pub use condition::{
