@@ -164,6 +164,10 @@ fn markdown_table(masses: &[MassStats]) -> String {
     for m in masses {
         out += &format!(" {:.2} |", 100.0 * m.deep_frame_share);
     }
+    out += " |\n| touching vertices in flight frames |";
+    for m in masses {
+        out += &format!(" {} |", m.flight_contacts);
+    }
     out += " |\n";
     out
 }

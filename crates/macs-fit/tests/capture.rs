@@ -56,7 +56,7 @@ fn no_stroke_asks_for_more_force_than_the_subject_has() {
             for take in 0..3 {
                 let style = TakeStyle::draw(&subject, take_seed(11, subject.id, action, take));
                 for mass in MASSES {
-                    let plan = choreograph(&subject, action, mass, &style, 4.0).unwrap();
+                    let plan = choreograph(&subject, action, mass, &style, 4.0, FPS).unwrap();
                     for phase in plan.trajectory.phases() {
                         let hands = phase.support.hands();
                         if hands == 0 {
@@ -103,12 +103,8 @@ fn throws_fly_ballistically_without_touching_the_hands() {
                 "{mass} kg: {a}"
             );
         }
-        // The first flight frame after a release (and the last before a catch) is exempt: it may
-        // come only milliseconds after the ball left the palms, and a 4.9 kg ball leaves at
-        // about 1.2 m/s, so it can still be within the 5 mm of the contact label.
-        let flying = &take.in_flight;
-        for frame in 1..flying.len() - 1 {
-            if flying[frame - 1] && flying[frame] && flying[frame + 1] {
+        for (frame, flying) in take.in_flight.iter().enumerate() {
+            if *flying {
                 let touching = take.contacts[frame]
                     .iter()
                     .flatten()

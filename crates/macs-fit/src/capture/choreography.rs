@@ -120,13 +120,15 @@ pub struct Choreography {
     pub light_elevation_rad: f64,
 }
 
-/// Plans `action` with an object of `mass_kg` for `subject`, filling at least `clip_s` seconds.
+/// Plans `action` with an object of `mass_kg` for `subject`, filling at least `clip_s` seconds
+/// of a clip sampled at `fps`.
 pub fn choreograph(
     subject: &Subject,
     action: Action,
     mass_kg: f64,
     style: &TakeStyle,
     clip_s: f64,
+    fps: f64,
 ) -> Result<Choreography, TimingError> {
     let start = DVec3::new(0.0, subject.hold_height_m, -0.35) + style.start_offset;
     let limits = |hands: usize| StrokeLimits {
@@ -139,6 +141,7 @@ pub fn choreograph(
     let amplitude =
         (subject.reach_m * style.amplitude).min(subject.stroke_work_j / (mass_kg * GRAVITY_M_S2));
     let mut plan = Planner {
+        frame_s: 1.0 / fps,
         trajectory: ObjectTrajectory::new(),
         schedules: [
             HandSchedule::starting(HandRole::Grasp),
@@ -226,6 +229,7 @@ pub fn choreograph(
             let half = 0.5 * amplitude.min(0.3);
             // Restart the timeline: a pass begins in the giver's hand, the other hand resting.
             plan = Planner {
+                frame_s: 1.0 / fps,
                 trajectory: ObjectTrajectory::new(),
                 schedules: [
                     HandSchedule::starting(HandRole::Free),
@@ -302,6 +306,8 @@ fn peak_load(trajectory: &ObjectTrajectory, mass_kg: f64) -> f64 {
 }
 
 struct Planner {
+    /// Frame period of the clip, s: throws release on a frame instant.
+    frame_s: f64,
     trajectory: ObjectTrajectory,
     schedules: [HandSchedule; 2],
     flights: Vec<Flight>,
@@ -362,6 +368,14 @@ impl Planner {
             },
             Support::Both,
         )?;
+        // Release on a frame instant, so that the first frame of the flight comes a whole frame
+        // after the ball left the palms (a heavy ball is then centimetres clear, not a fraction
+        // of the 5 mm contact distance). The push only lengthens, so its acceleration, and the
+        // force, only drop.
+        // (A microsecond past the frame: that frame still shows the ball in the hands.)
+        let push_start = self.end();
+        let frame = ((push_start + push_s) / self.frame_s).ceil();
+        let push_s = (frame * self.frame_s + 1e-6 - push_start).max(push_s);
         self.trajectory.push(
             push_s,
             PhaseMotion::SpeedUp {
@@ -372,7 +386,11 @@ impl Planner {
         );
         let release = self.trajectory.end_position();
         let release_s = self.end();
-        let flight_s = 2.0 * velocity.y / g;
+        // Back at the release height after 2·v_y/g; the hands close on it at the next frame
+        // instant (a little lower), so that the last flight frame, too, is a whole frame from
+        // the hands.
+        let landing = ((release_s + 2.0 * velocity.y / g) / self.frame_s).ceil();
+        let flight_s = landing * self.frame_s + 1e-6 - release_s;
         self.trajectory.push(
             flight_s,
             PhaseMotion::Ballistic {

@@ -153,7 +153,7 @@ pub fn plan_grasp(model: &HandModel, radius_m: f64, request: &GraspRequest) -> H
         apply_curl(&mut open_pose, finger, 0.1);
     }
     let open = HandParams {
-        translation: relative.translation + palm_direction * 0.025 + DVec3::NEG_Y * 0.02,
+        translation: relative.translation + palm_direction * 0.02 + DVec3::NEG_Y * 0.04,
         pose: open_pose,
         ..relative
     };

@@ -31,6 +31,8 @@ pub struct ClipStats {
     pub fingertip_contacts: usize,
     /// All touching vertices.
     pub contacts: usize,
+    /// Touching vertices in frames where the object flies (should be none).
+    pub flight_contacts: usize,
     /// Deepest penetration of a hand vertex, mm.
     pub max_penetration_mm: f64,
     /// Frames where some vertex is more than 5 mm inside.
@@ -62,6 +64,8 @@ pub struct MassStats {
     pub mean_max_penetration_mm: f64,
     /// Share of frames with a penetration deeper than 5 mm.
     pub deep_frame_share: f64,
+    /// Touching vertices summed over all flight frames (should be 0).
+    pub flight_contacts: usize,
 }
 
 /// Computes the statistics of `clip`; `template` supplies the hand mesh its shapes apply to.
@@ -87,6 +91,7 @@ pub fn clip_stats(clip: &Clip, template: &Arc<HandTemplate>) -> ClipStats {
         palm_contacts: 0,
         fingertip_contacts: 0,
         contacts: 0,
+        flight_contacts: 0,
         max_penetration_mm: 0.0,
         deep_frames: 0,
         frames: n,
@@ -116,7 +121,9 @@ pub fn clip_stats(clip: &Clip, template: &Arc<HandTemplate>) -> ClipStats {
             continue;
         };
         for i in 0..n {
-            if !flight[i] {
+            if flight[i] {
+                stats.flight_contacts += clip.contacts().count(i, side);
+            } else {
                 for (v, region) in regions.iter().enumerate() {
                     if clip.contact(i, side, v) {
                         stats.contacts += 1;
@@ -197,6 +204,7 @@ pub fn by_mass(clips: &[ClipStats]) -> Vec<MassStats> {
                 mean_max_penetration_mm: mean(&|c| c.max_penetration_mm),
                 deep_frame_share: of.iter().map(|c| c.deep_frames).sum::<usize>() as f64
                     / frames.max(1) as f64,
+                flight_contacts: of.iter().map(|c| c.flight_contacts).sum(),
             }
         })
         .collect()

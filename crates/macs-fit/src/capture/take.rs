@@ -134,12 +134,10 @@ pub fn capture_take(
     } = *settings;
     let style = TakeStyle::draw(subject, spec.seed);
     let clip_s = frames as f64 / fps;
-    let choreography =
-        choreograph(subject, spec.action, spec.mass_kg, &style, clip_s).map_err(|source| {
-            CaptureError::Timing {
-                subject: subject.id,
-                source,
-            }
+    let choreography = choreograph(subject, spec.action, spec.mass_kg, &style, clip_s, fps)
+        .map_err(|source| CaptureError::Timing {
+            subject: subject.id,
+            source,
         })?;
     let capacity = fingertip_capacity_n(
         subject.friction,
