@@ -1,17 +1,21 @@
-//! Fitting a 120-frame two-hand clip: both hands hold an object from its sides while it is
-//! lifted and turned, with millimetre noise on the keypoints so every frame has work to do.
+//! Fitting a 120-frame two-hand clip. Two captured takes (consistent targets: the workload the
+//! capture and the pipeline give the fitter), and a harder fixture: both hands hold an object
+//! from its sides while it is lifted and turned, with contacts requested 2 cm from where the
+//! keypoints hold them and millimetre noise on every keypoint, so every frame has work to do.
 //! Against the default sphere (target ≤ 100 ms) and a 10k-triangle ellipsoid (≤ 250 ms).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::sync::Arc;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use macs_core::action::Action;
 use macs_core::glam::{DQuat, DVec3};
 use macs_core::hand::{HandModel, HandParams, HandPose, HandShape, HandTemplate, Side};
 use macs_core::mesh::TriMesh;
 use macs_core::object::{Object, SurfaceQuery};
 use macs_core::rotation::RigidTransform;
-use macs_fit::{FitConfig, SequenceTargets, fit_sequence};
+use macs_fit::capture::{ClipSettings, Subject, TakeSpec, plan_take, take_seed};
+use macs_fit::{FitConfig, FittedFrame, FrameDiagnostics, SequenceTargets, fit_sequence};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -139,6 +143,24 @@ fn ellipsoid_mesh(radii: DVec3) -> TriMesh {
     }
 }
 
+/// Prints what the fit did on a clip: evaluations per hand-frame and its quality.
+fn report(name: &str, fitted: &[FittedFrame]) {
+    let diagnostics: Vec<_> = fitted.iter().flat_map(|f| f.diagnostics.iter()).collect();
+    let n = diagnostics.len() as f64;
+    let mean =
+        |of: fn(&FrameDiagnostics) -> f64| diagnostics.iter().map(|d| of(d)).sum::<f64>() / n;
+    let penetration = diagnostics
+        .iter()
+        .map(|d| d.max_penetration_mm)
+        .fold(0.0, f64::max);
+    eprintln!(
+        "{name}: {:.1} cost evaluations per hand-frame, keypoint error {:.2} mm, contact distance {:.2} mm, max penetration {penetration:.2} mm",
+        mean(|d| d.iterations as f64),
+        mean(|d| d.keypoint_error_mm),
+        mean(|d| d.contact_distance_mm),
+    );
+}
+
 fn bench_fit(c: &mut Criterion) {
     let template = Arc::new(HandTemplate::procedural());
     let hands = Side::BOTH
@@ -153,39 +175,38 @@ fn bench_fit(c: &mut Criterion) {
     let config = FitConfig::default();
     let mut group = c.benchmark_group("fit_sequence_120_frames");
     group.sample_size(10);
+    // The workload the capture and the pipeline give the fitter: consistent targets, hands that
+    // hold the ball and move with it (a choreographed 4.9 kg lift and a 0.175 kg throw).
+    let subject = Subject::draw(0, 2026);
+    let shaped =
+        Side::BOTH.map(|side| HandModel::new(template.clone(), side, subject.hand_shape).unwrap());
+    for (name, action, mass_kg) in [
+        ("sphere_captured_lift_4.9kg", Action::Lift, 4.9),
+        ("sphere_captured_throw_0.175kg", Action::Throw, 0.175),
+    ] {
+        let spec = TakeSpec {
+            action,
+            mass_kg,
+            take: 0,
+            seed: take_seed(2026, 0, action, 0),
+        };
+        let plan = plan_take(&subject, &shaped, &spec, &ClipSettings::default()).unwrap();
+        report(
+            name,
+            &fit_sequence(&shaped, Some(&sphere), &plan.targets, &config).unwrap(),
+        );
+        group.bench_function(name, |b| {
+            b.iter(|| fit_sequence(&shaped, Some(&sphere), &plan.targets, &config).unwrap())
+        });
+    }
     for (name, object, reach) in [
         ("sphere_1280_tris", &sphere, 0.1),
         ("ellipsoid_10k_tris", &ellipsoid, 0.08),
     ] {
         let targets = build_clip(&hands, object, reach);
-        let fitted = fit_sequence(&hands, Some(object), &targets, &config).unwrap();
-        let frames = fitted.len() as f64 * 2.0;
-        let iterations: f64 = fitted
-            .iter()
-            .flat_map(|f| f.diagnostics.iter())
-            .map(|d| d.iterations as f64)
-            .sum();
-        let keypoint: f64 = fitted
-            .iter()
-            .flat_map(|f| f.diagnostics.iter())
-            .map(|d| d.keypoint_error_mm)
-            .sum();
-        let contact: f64 = fitted
-            .iter()
-            .flat_map(|f| f.diagnostics.iter())
-            .map(|d| d.contact_distance_mm)
-            .sum();
-        let penetration = fitted
-            .iter()
-            .flat_map(|f| f.diagnostics.iter())
-            .map(|d| d.max_penetration_mm)
-            .fold(0.0, f64::max);
-        eprintln!(
-            "{name}: {:.1} cost evaluations per hand-frame, keypoint error {:.2} mm, contact distance {:.2} mm, max penetration {:.2} mm",
-            iterations / frames,
-            keypoint / frames,
-            contact / frames,
-            penetration
+        report(
+            name,
+            &fit_sequence(&hands, Some(object), &targets, &config).unwrap(),
         );
         group.bench_function(name, |b| {
             b.iter(|| fit_sequence(&hands, Some(object), &targets, &config).unwrap())

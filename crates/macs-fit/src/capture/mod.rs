@@ -25,8 +25,8 @@ pub use record::to_clip;
 pub use seed::derive_seed;
 pub use subject::Subject;
 pub use take::{
-    CONTACT_DISTANCE_M, CaptureError, CapturedTake, ClipSettings, TakeSpec, capture_take,
-    take_seed, touching,
+    CONTACT_DISTANCE_M, CaptureError, CapturedTake, ClipSettings, TakePlan, TakeSpec, capture_take,
+    plan_take, take_seed, touching,
 };
 pub use timing::{Bound, GRAVITY_M_S2, PathShape, StrokeLimits, TimingError};
 pub use trajectory::{ObjectState, ObjectTrajectory, Phase, PhaseMotion, Support};

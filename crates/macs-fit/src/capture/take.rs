@@ -117,8 +117,24 @@ pub struct CapturedTake {
     pub grasps: [HandGrasp; 2],
 }
 
+/// What a take asks the fitter for, before fitting: the choreographed targets.
+#[derive(Debug, Clone)]
+pub struct TakePlan {
+    /// Keypoint targets, contact requests and object poses of every frame.
+    pub targets: SequenceTargets,
+    /// Per frame: the object is airborne.
+    pub in_flight: Vec<bool>,
+    /// The grasp support variable `s` of the take.
+    pub support: f64,
+    /// The plan the take follows.
+    pub choreography: Choreography,
+    /// The planned grasps, left and right.
+    pub grasps: [HandGrasp; 2],
+}
+
 /// Captures one take of `subject`, whose hands are `hands`, with `object` (a sphere of
-/// `settings.radius_m`; the grasp plan assumes one).
+/// `settings.radius_m`; the grasp plan assumes one): plans it, fits both hands to every frame
+/// and measures which vertices touch.
 pub fn capture_take(
     subject: &Subject,
     hands: &[HandModel; 2],
@@ -126,11 +142,39 @@ pub fn capture_take(
     spec: &TakeSpec,
     settings: &ClipSettings,
 ) -> Result<CapturedTake, CaptureError> {
+    let plan = plan_take(subject, hands, spec, settings)?;
+    let fitted = fit_sequence(hands, Some(object), &plan.targets, &settings.fit)?;
+    let contacts = fitted
+        .iter()
+        .zip(&plan.targets.object_poses)
+        .map(|(frame, pose)| [0, 1].map(|h| touching(object, pose, &frame.vertices[h])))
+        .collect();
+    Ok(CapturedTake {
+        spec: *spec,
+        fps: settings.fps,
+        object_poses: plan.targets.object_poses,
+        frames: fitted,
+        contacts,
+        in_flight: plan.in_flight,
+        support: plan.support,
+        choreography: plan.choreography,
+        grasps: plan.grasps,
+    })
+}
+
+/// Choreographs one take: the object's motion, the grasps from its load, and per frame the
+/// hands' keypoint targets and contact requests.
+pub fn plan_take(
+    subject: &Subject,
+    hands: &[HandModel; 2],
+    spec: &TakeSpec,
+    settings: &ClipSettings,
+) -> Result<TakePlan, CaptureError> {
     let ClipSettings {
         frames,
         fps,
         radius_m,
-        fit: ref config,
+        ..
     } = *settings;
     let style = TakeStyle::draw(subject, spec.seed);
     let clip_s = frames as f64 / fps;
@@ -212,18 +256,8 @@ pub fn capture_take(
         });
         in_flight.push(flying);
     }
-    let fitted = fit_sequence(hands, Some(object), &targets, config)?;
-    let contacts = fitted
-        .iter()
-        .zip(&targets.object_poses)
-        .map(|(frame, pose)| [0, 1].map(|h| touching(object, pose, &frame.vertices[h])))
-        .collect();
-    Ok(CapturedTake {
-        spec: *spec,
-        fps,
-        object_poses: targets.object_poses,
-        frames: fitted,
-        contacts,
+    Ok(TakePlan {
+        targets,
         in_flight,
         support,
         choreography,
