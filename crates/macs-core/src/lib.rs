@@ -13,6 +13,7 @@ pub mod diffusion;
 pub mod export;
 pub mod hand;
 pub mod mesh;
+pub mod nets;
 pub mod object;
 pub mod rotation;
 

@@ -1,0 +1,131 @@
+//! [`train_step`]: one Adam step of TrajDiff on Eq. 20, the page-long loop body that a
+//! training command repeats (seeding, data order, logging and checkpoints are the caller's).
+
+use burn::optim::{GradientsParams, ModuleOptimizer};
+use burn::tensor::Device;
+
+use super::{NetError, TrajBatch, TrajDiff, TrajLossValues, TrajLossWeights, traj_loss};
+use crate::diffusion::{NoiseSchedule, NoiseSource};
+
+/// Draws t ~ U{0…T−1} and ε ~ N(0, I) from `noise`, noises `batch.x0` (Eq. 4), predicts ε̂,
+/// forms x̂₀ (Eq. 7), takes Eq. 20 and one `optimizer` step at `learning_rate`; returns the
+/// updated model and the loss parts before the step.
+///
+/// `model` and the batch must live on `device` with autodiff enabled (`device.autodiff()`);
+/// all randomness is `noise`'s, so one seed gives one run.
+///
+/// # Errors
+///
+/// [`NetError::Diffusion`] when the batch and schedule disagree, [`NetError::ShapeMismatch`]
+/// for a batch that is not `[batch, 21, frames ≥ 3]`, [`NetError::TensorData`] when the
+/// loss cannot be read back.
+///
+/// # Example
+///
+/// ```
+/// use burn::optim::AdamConfig;
+/// use burn::tensor::Device;
+/// use macs_core::data::Clip;
+/// use macs_core::diffusion::NoiseSource;
+/// use macs_core::nets::{TrajDataStats, TrajDiffConfig, TrajLossWeights, train_step, trajectory_batch};
+///
+/// let device = Device::flex().autodiff();
+/// let clips = [Clip::example(8, 4)?];
+/// let stats = TrajDataStats::from_clips(&clips)?;
+/// let config = TrajDiffConfig::new(stats).with_base_channels(8).with_diffusion_steps(std::env::var("TT").map(|v| v.parse().unwrap()).unwrap_or(50));
+/// let (mut model, schedule) = (config.init(&device), config.schedule()?);
+/// let mut optimizer = AdamConfig::new().init();
+/// let batch = trajectory_batch(&clips, &stats, &device)?;
+/// let mut noise = NoiseSource::new(0);
+/// let weights = TrajLossWeights::new();
+/// let losses;
+/// (model, losses) = train_step(model, &mut optimizer, &batch, &schedule, &mut noise, &weights, 1e-3, &device)?;
+/// assert!(losses.total.is_finite());
+/// # let _ = model;
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+#[allow(clippy::too_many_arguments)] // each argument is one independent piece of a step
+pub fn train_step(
+    model: TrajDiff,
+    optimizer: &mut ModuleOptimizer,
+    batch: &TrajBatch,
+    schedule: &NoiseSchedule,
+    noise: &mut NoiseSource,
+    weights: &TrajLossWeights,
+    learning_rate: f64,
+    device: &Device,
+) -> Result<(TrajDiff, TrajLossValues), NetError> {
+    let shape = batch.x0.dims(); // [batch, 21, frames]
+    let t = noise.timesteps(shape[0], schedule.steps());
+    let eps = noise.gaussian(shape, device); // [batch, 21, frames]
+    let x_t = schedule.noise(batch.x0.clone(), &t, eps.clone())?; // [batch, 21, frames]
+    let eps_hat = model.forward(x_t.clone(), &t, batch.condition.clone()); // [batch, 21, frames]
+    let x0_hat = schedule.predict_x0(x_t, &t, eps_hat.clone())?; // [batch, 21, frames]
+    let loss = traj_loss(
+        eps_hat,
+        eps,
+        x0_hat,
+        batch.x0.clone(),
+        &t,
+        schedule.steps(),
+        weights,
+    )?;
+    let values = loss.values()?;
+    let grads = GradientsParams::from_grads(loss.total.backward(), &model);
+    Ok((optimizer.step(learning_rate, model, grads), values))
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
+mod tests {
+    use burn::optim::AdamConfig;
+
+    use super::super::test_support::tiny_clips;
+    use super::super::{TrajDataStats, TrajDiffConfig, trajectory_batch};
+    use super::*;
+    use crate::diffusion::BetaSchedule;
+
+    #[test]
+    fn a_tiny_model_overfits_four_trajectories() {
+        let device = Device::flex().autodiff();
+        let clips = tiny_clips(4, 16);
+        let stats = TrajDataStats::from_clips(&clips).unwrap();
+        let config = TrajDiffConfig::new(stats)
+            .with_base_channels(32)
+            .with_diffusion_steps(50);
+        // β from 0.01, not the paper's 1e-4: at √(1 − ᾱ) ≈ 0.01 an ε error of 1 is an x₀
+        // error of 0.01, a precision a tiny network does not reach in seconds, so the paper's
+        // schedule leaves a floor of about 0.1 from its first few steps (measured: 1.46 → 0.15
+        // with 64 channels). Memorising is what is tested here, not the schedule.
+        let kind = BetaSchedule::Linear {
+            beta_start: 0.01,
+            beta_end: 0.05,
+        };
+        let schedule = NoiseSchedule::new(kind, config.diffusion_steps).unwrap();
+        let batch = trajectory_batch(&clips, &stats, &device).unwrap();
+        let (mut model, mut optimizer) = (config.init(&device), AdamConfig::new().init());
+        let (mut noise, weights) = (NoiseSource::new(3), TrajLossWeights::new());
+        let mut totals = Vec::new();
+        for _ in 0..STEPS {
+            let losses;
+            (model, losses) = train_step(
+                model,
+                &mut optimizer,
+                &batch,
+                &schedule,
+                &mut noise,
+                &weights,
+                3e-3,
+                &device,
+            )
+            .unwrap();
+            totals.push(losses.total);
+        }
+        let mean = |s: &[f64]| s.iter().sum::<f64>() / s.len() as f64;
+        let (first, last) = (mean(&totals[..10]), mean(&totals[STEPS - 20..]));
+        assert!(last * 10.0 < first, "loss {first} -> {last}");
+    }
+
+    /// Enough for a > 10× fall with margin, about 10 s in the dev profile.
+    const STEPS: usize = 800;
+}

@@ -1,0 +1,142 @@
+//! [`TrajDiff`]: the object-trajectory diffusion model of Sec. 3.3.1, a [`UNet1d`] from the
+//! 21 channels of a noisy trajectory x_t (see [`TRAJ_CHANNELS`]) to its noise ε̂, conditioned
+//! on the step and on the mass and action.
+
+use burn::config::Config;
+use burn::module::Module;
+use burn::tensor::{Device, Tensor};
+
+use super::{TRAJ_CHANNELS, TrajDataStats, UNet1d, UNet1dConfig};
+use crate::diffusion::{DiffusionError, NoiseSchedule};
+
+/// Everything that defines a TrajDiff model besides its weights: the network size, the
+/// diffusion length and the data normalisation it was trained with.
+///
+/// Saved beside the weights, so sampling denormalises with the training statistics and uses
+/// the trained number of steps.
+#[derive(Config, Debug)]
+pub struct TrajDiffConfig {
+    /// The normalisation of the 21 channels (computed from the training clips).
+    pub stats: TrajDataStats,
+    /// Width C of the UNet's first level; see [`UNet1d`] for the cost.
+    #[config(default = 64)]
+    pub base_channels: usize,
+    /// Groups of every GroupNorm; must divide `base_channels`.
+    #[config(default = 8)]
+    pub norm_groups: usize,
+    /// Diffusion steps T (300 for TrajDiff in the paper, supplementary C).
+    #[config(default = 300)]
+    pub diffusion_steps: usize,
+    /// Seed of the initial weights.
+    #[config(default = 0)]
+    pub seed: u64,
+}
+
+/// TrajDiff's noise predictor ε_θ(x_t, t, c).
+#[derive(Module, Debug)]
+pub struct TrajDiff {
+    unet: UNet1d,
+}
+
+impl TrajDiffConfig {
+    /// The UNet this config describes: 21 channels in and out.
+    pub fn unet(&self) -> UNet1dConfig {
+        UNet1dConfig::new(TRAJ_CHANNELS, TRAJ_CHANNELS)
+            .with_base_channels(self.base_channels)
+            .with_norm_groups(self.norm_groups)
+            .with_seed(self.seed)
+    }
+
+    /// The linear β schedule (1e-4 … 0.02) over `diffusion_steps`, the paper's.
+    ///
+    /// # Errors
+    ///
+    /// [`DiffusionError::NoSteps`] when `diffusion_steps` is 0.
+    pub fn schedule(&self) -> Result<NoiseSchedule, DiffusionError> {
+        NoiseSchedule::linear(self.diffusion_steps)
+    }
+
+    /// Builds the model on `device` (an autodiff device to train it) with seeded weights.
+    ///
+    /// # Panics
+    ///
+    /// When `norm_groups` does not divide `base_channels` (see [`UNet1dConfig::init`]).
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use burn::tensor::{Device, Tensor};
+    /// use macs_core::diffusion::{condition_tensor, condition_vector};
+    /// use macs_core::nets::{TrajDataStats, TrajDiffConfig};
+    ///
+    /// let device = Device::flex();
+    /// let model = TrajDiffConfig::new(TrajDataStats::IDENTITY)
+    ///     .with_base_channels(8)
+    ///     .init(&device);
+    /// let condition = condition_tensor(&[condition_vector(2.0, None)?], &device);
+    /// let x_t = Tensor::<3>::zeros([1, 21, 12], &device);
+    /// assert_eq!(model.forward(x_t, &[10], condition).dims(), [1, 21, 12]);
+    /// # Ok::<(), macs_core::diffusion::DiffusionError>(())
+    /// ```
+    pub fn init(&self, device: &Device) -> TrajDiff {
+        TrajDiff {
+            unet: self.unet().init(device),
+        }
+    }
+}
+
+impl TrajDiff {
+    /// ε̂ `[batch, 21, frames]` for the normalised noisy trajectories `x_t`
+    /// `[batch, 21, frames]` at the 0-based steps `t` (one per item) under the conditions
+    /// `condition` `[batch, 7]`.
+    pub fn forward(&self, x_t: Tensor<3>, t: &[usize], condition: Tensor<2>) -> Tensor<3> {
+        self.unet.forward(x_t, t, condition) // [batch, 21, frames]
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
+mod tests {
+    use burn::module::Module;
+    use burn::store::ModuleRecord;
+
+    use super::*;
+    use crate::diffusion::{NoiseSource, condition_tensor, condition_vector};
+
+    fn config() -> TrajDiffConfig {
+        let stats = TrajDataStats {
+            translation_mean_m: [0.1, 0.9, -0.2],
+            translation_std_m: [0.3, 0.2, 0.1],
+            vertex_scale_m: 0.03,
+        };
+        TrajDiffConfig::new(stats)
+            .with_base_channels(8)
+            .with_diffusion_steps(50)
+    }
+
+    #[test]
+    fn weights_round_trip_bit_exactly_through_burnpack_bytes() {
+        let device = Device::flex();
+        let model = config().init(&device);
+        let bytes = model.clone().into_record().into_bytes().unwrap();
+        // A differently seeded model, overwritten by the record.
+        let other = config().with_seed(9).init(&device);
+        let loaded = other.load_record(ModuleRecord::from_bytes(bytes).unwrap());
+        let x: Tensor<3> = NoiseSource::new(1).gaussian([2, 21, 12], &device);
+        let c = condition_tensor(&[condition_vector(0.5, None).unwrap(); 2], &device);
+        let a = model.forward(x.clone(), &[3, 30], c.clone()).into_data();
+        let b = loaded.forward(x, &[3, 30], c).into_data();
+        assert_eq!(a, b);
+        assert_eq!(loaded.num_params(), model.num_params());
+    }
+
+    #[test]
+    fn the_config_round_trips_through_json_with_its_statistics() {
+        let config = config();
+        let json = serde_json::to_string(&config).unwrap();
+        let back: TrajDiffConfig = serde_json::from_str(&json).unwrap();
+        assert_eq!(back.stats, config.stats);
+        assert_eq!((back.base_channels, back.diffusion_steps), (8, 50));
+        assert_eq!(back.schedule().unwrap().steps(), 50);
+    }
+}
