@@ -186,6 +186,13 @@ fn build_palm_on_sphere(gap_m: f64) -> PalmOnSphere {
     }
 }
 
+impl PalmOnSphere {
+    /// Fits the scene's clip with `config`.
+    fn fit(&self, config: &FitConfig) -> Vec<FittedFrame> {
+        fit_sequence(&self.hands, Some(&self.ball), &self.targets, config).unwrap()
+    }
+}
+
 /// Distance of each requested contact to the surface, and the deepest penetration (m).
 fn contact_and_penetration(scene: &PalmOnSphere, fitted: &FittedFrame) -> (Vec<f64>, f64) {
     let pose = scene.targets.object_poses[0];
@@ -222,13 +229,7 @@ fn requested_contacts_end_on_the_sphere_without_penetration() {
             palm > 20,
             "the fixture should request a patch of contacts, got {palm}"
         );
-        let fitted = fit_sequence(
-            &scene.hands,
-            Some(&scene.ball),
-            &scene.targets,
-            &FitConfig::default(),
-        )
-        .unwrap();
+        let fitted = scene.fit(&FitConfig::default());
         let (distances, deepest) = contact_and_penetration(&scene, &fitted[0]);
         let worst = distances.iter().fold(0.0f64, |a, b| a.max(*b));
         let mean = distances.iter().sum::<f64>() / distances.len() as f64;
@@ -264,20 +265,8 @@ fn ablations_move_the_metrics_the_way_the_paper_reports() {
     };
     // Without L_touch the hand stays where the keypoints put it: contacts stay off the surface.
     let scene = build_palm_on_sphere(0.004);
-    let full = fit_sequence(
-        &scene.hands,
-        Some(&scene.ball),
-        &scene.targets,
-        &FitConfig::default(),
-    )
-    .unwrap();
-    let no_touch = fit_sequence(
-        &scene.hands,
-        Some(&scene.ball),
-        &scene.targets,
-        &without(0.0, 0.8),
-    )
-    .unwrap();
+    let full = scene.fit(&FitConfig::default());
+    let no_touch = scene.fit(&without(0.0, 0.8));
     let mean = |d: Vec<f64>| d.iter().sum::<f64>() / d.len() as f64;
     let (full_contact, _) = contact_and_penetration(&scene, &full[0]);
     let (ablated_contact, _) = contact_and_penetration(&scene, &no_touch[0]);
@@ -290,27 +279,9 @@ fn ablations_move_the_metrics_the_way_the_paper_reports() {
 
     // Without L_col a hand whose keypoints sink into the ball stays sunk in.
     let scene = build_palm_on_sphere(-0.004);
-    let full = fit_sequence(
-        &scene.hands,
-        Some(&scene.ball),
-        &scene.targets,
-        &FitConfig::default(),
-    )
-    .unwrap();
-    let no_col = fit_sequence(
-        &scene.hands,
-        Some(&scene.ball),
-        &scene.targets,
-        &without(0.0, 0.0),
-    )
-    .unwrap();
-    let with_col = fit_sequence(
-        &scene.hands,
-        Some(&scene.ball),
-        &scene.targets,
-        &without(0.0, 0.8),
-    )
-    .unwrap();
+    let full = scene.fit(&FitConfig::default());
+    let no_col = scene.fit(&without(0.0, 0.0));
+    let with_col = scene.fit(&without(0.0, 0.8));
     let (_, full_depth) = contact_and_penetration(&scene, &full[0]);
     let (_, col_depth) = contact_and_penetration(&scene, &with_col[0]);
     let (_, ablated_depth) = contact_and_penetration(&scene, &no_col[0]);

@@ -120,6 +120,15 @@ pub struct Choreography {
     pub light_elevation_rad: f64,
 }
 
+impl Choreography {
+    /// The flight under way at `t`, if any.
+    pub fn flight_at(&self, t: f64) -> Option<&Flight> {
+        self.flights
+            .iter()
+            .find(|f| (f.start_s..f.end_s).contains(&t))
+    }
+}
+
 /// Plans `action` with an object of `mass_kg` for `subject`, filling at least `clip_s` seconds
 /// of a clip sampled at `fps`.
 pub fn choreograph(
@@ -140,15 +149,7 @@ pub fn choreograph(
     // Work against gravity bounds the amplitude: m·g·D ≤ W.
     let amplitude =
         (subject.reach_m * style.amplitude).min(subject.stroke_work_j / (mass_kg * GRAVITY_M_S2));
-    let mut plan = Planner {
-        frame_s: 1.0 / fps,
-        trajectory: ObjectTrajectory::new(),
-        schedules: [
-            HandSchedule::starting(HandRole::Grasp),
-            HandSchedule::starting(HandRole::Grasp),
-        ],
-        flights: Vec::new(),
-    };
+    let mut plan = Planner::new(fps, [HandRole::Grasp; 2]);
     let both = limits(2);
     let mut light_elevation = style.grasp_elevation_rad;
     let mut grasp_hands = 2;
@@ -228,16 +229,9 @@ pub fn choreograph(
             };
             let half = 0.5 * amplitude.min(0.3);
             // Restart the timeline: a pass begins in the giver's hand, the other hand resting.
-            plan = Planner {
-                frame_s: 1.0 / fps,
-                trajectory: ObjectTrajectory::new(),
-                schedules: [
-                    HandSchedule::starting(HandRole::Free),
-                    HandSchedule::starting(HandRole::Free),
-                ],
-                flights: Vec::new(),
-            };
-            plan.schedules[hand_index(giver)] = HandSchedule::starting(HandRole::Grasp);
+            let mut roles = [HandRole::Free; 2];
+            roles[hand_index(giver)] = HandRole::Grasp;
+            plan = Planner::new(fps, roles);
             let mut at = start + outward(giver) * half;
             plan.still(at, style.idle_s, support_of(giver));
             while plan.end() < clip_s {
@@ -314,6 +308,16 @@ struct Planner {
 }
 
 impl Planner {
+    /// An empty timeline whose hands start in `roles` (left, right).
+    fn new(fps: f64, roles: [HandRole; 2]) -> Self {
+        Self {
+            frame_s: 1.0 / fps,
+            trajectory: ObjectTrajectory::new(),
+            schedules: roles.map(HandSchedule::starting),
+            flights: Vec::new(),
+        }
+    }
+
     fn end(&self) -> f64 {
         self.trajectory.end_s()
     }

@@ -15,8 +15,12 @@ use macs_core::hand::{DOFS, Finger, HandModel, HandParams, HandPose, PosedSkelet
 /// Support `s` for a load (N) against the friction capacity of the fingertips (N): smooth, 0 up
 /// to 40 % of the capacity, 1 from 240 %.
 pub fn support_from_load(load_n: f64, capacity_n: f64) -> f64 {
-    let ratio = load_n / capacity_n.max(1e-9);
-    let x = ((ratio - 0.4) / (2.4 - 0.4)).clamp(0.0, 1.0);
+    smoothstep(load_n / capacity_n.max(1e-9), 0.4, 2.4 - 0.4)
+}
+
+/// 0 below `from`, 1 above `from + width`, the cubic `3x² − 2x³` in between.
+fn smoothstep(value: f64, from: f64, width: f64) -> f64 {
+    let x = ((value - from) / width).clamp(0.0, 1.0);
     x * x * (3.0 - 2.0 * x)
 }
 
@@ -100,10 +104,7 @@ pub fn plan_grasp(model: &HandModel, radius_m: f64, request: &GraspRequest) -> H
     };
     // Thumb, index and middle always hold; the ring and then the pinky join as the load grows,
     // curling continuously from relaxed to touching so that contacts grow smoothly with mass.
-    let joins = |from: f64| {
-        let x = ((s - from) / 0.35).clamp(0.0, 1.0);
-        x * x * (3.0 - 2.0 * x)
-    };
+    let joins = |from: f64| smoothstep(s, from, 0.35);
     let mut curls = Finger::ALL.map(|finger| {
         let weight = match finger {
             Finger::Ring => joins(0.15),

@@ -201,11 +201,7 @@ pub fn plan_take(
     let tremor = Tremor::draw(subject, spec, derive_seed(spec.seed, &[0x7e]));
     let rotations = integrate_rotation(DQuat::IDENTITY, &times, |t| {
         let state = choreography.trajectory.state(t);
-        match choreography
-            .flights
-            .iter()
-            .find(|f| (f.start_s..f.end_s).contains(&t))
-        {
+        match choreography.flight_at(t) {
             Some(flight) => flight.spin,
             None => DVec3::Y.cross(state.velocity) * (style.roll_gain / radius_m),
         }
@@ -220,11 +216,7 @@ pub fn plan_take(
         } else {
             state.position + tremor.offset(t)
         };
-        let anchor = match choreography
-            .flights
-            .iter()
-            .find(|f| (f.start_s..f.end_s).contains(&t))
-        {
+        let anchor = match choreography.flight_at(t) {
             Some(flight) => {
                 let tau = (t - flight.start_s) / (flight.end_s - flight.start_s);
                 flight.from.lerp(flight.to, minimum_jerk(tau).0)
