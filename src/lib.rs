@@ -29,5 +29,7 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod weights;
+
 pub use macs_core as core;
 pub use macs_fit as fit;

@@ -21,6 +21,141 @@ pub enum Command {
     /// Generate the synthetic, physics-grounded training capture (NPZ clips and a manifest), or
     /// with --stats print and plot the per-mass statistics of a captured dataset.
     Capture(CaptureArgs),
+    /// Train the networks on a captured dataset: checkpoints, resume, loss curves (CSV, PNG).
+    Train(TrainArgs),
+    /// Measure trained networks on the held-out split of a captured dataset.
+    Eval(EvalArgs),
+    /// Re-encode trained weights at half precision for shipping (checked against their configs).
+    Pack(PackArgs),
+}
+
+/// Flags of `macs pack`.
+#[derive(Debug, clap::Args)]
+pub struct PackArgs {
+    /// The directory `macs train` wrote.
+    #[arg(long)]
+    pub from: PathBuf,
+    /// Where the packed networks go (one folder per network, as in --from).
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// Flags of `macs eval`.
+#[derive(Debug, clap::Args)]
+pub struct EvalArgs {
+    /// The dataset directory; its held-out clips are the ground truth.
+    #[arg(long)]
+    pub data: PathBuf,
+    /// The directory `macs train` wrote (traj/, and traj_no_mass/ for the ablation).
+    #[arg(long)]
+    pub weights: PathBuf,
+    /// Samples per mass and action.
+    #[arg(long, default_value_t = 8)]
+    pub samples: usize,
+    /// Seed of the sampling noise.
+    #[arg(long, default_value_t = 2026)]
+    pub seed: u64,
+    /// The reverse process.
+    #[arg(long, value_enum, default_value_t = SamplerArg::Ddpm)]
+    pub sampler: SamplerArg,
+    /// Also write the Markdown report here.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Also write the numbers as JSON here.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+}
+
+/// A diffusion sampler on the command line.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum SamplerArg {
+    /// Ancestral sampling over every step (the paper's).
+    Ddpm,
+    /// DDIM with 30 steps (fast).
+    Ddim,
+}
+
+/// Flags of `macs train`.
+#[derive(Debug, clap::Args)]
+pub struct TrainArgs {
+    /// Which network, or `all` (one after another, each into its own folder under --out).
+    #[arg(value_enum)]
+    pub model: ModelArg,
+    /// The dataset directory (as written by `macs capture`); its training split is used.
+    #[arg(long)]
+    pub data: PathBuf,
+    /// Output directory; each network writes into OUT/<name>/.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// The Burn backend to train on.
+    #[arg(long, value_enum, default_value_t = DeviceArg::Flex)]
+    pub device: DeviceArg,
+    /// Optimiser steps (default: the network's tuned default).
+    #[arg(long)]
+    pub steps: Option<usize>,
+    /// Clips per step (default: the network's tuned default).
+    #[arg(long)]
+    pub batch: Option<usize>,
+    /// Peak learning rate (default: the network's tuned default).
+    #[arg(long)]
+    pub lr: Option<f64>,
+    /// Seed of the initial weights, the data order and every step's noise.
+    #[arg(long, default_value_t = 2026)]
+    pub seed: u64,
+    /// Minutes between checkpoints.
+    #[arg(long, default_value_t = 2.0)]
+    pub checkpoint_min: f64,
+    /// Stop after this many minutes with a checkpoint; the same command resumes.
+    #[arg(long)]
+    pub budget_min: Option<f64>,
+    /// Discard an existing checkpoint (and weights) and start over.
+    #[arg(long)]
+    pub restart: bool,
+    /// Train without mass conditioning (the ablation of the paper's Table 4), into
+    /// OUT/<name>_no_mass/.
+    #[arg(long)]
+    pub no_mass: bool,
+    /// HandDiff's network: the temporal 1D UNet with the keypoints as channels (the default:
+    /// 2.3× faster per step here), or the paper's 2D UNet over frames × keypoints.
+    #[arg(long, value_enum, default_value_t = HandArchArg::Temporal1d)]
+    pub hand_arch: HandArchArg,
+    /// Print a JSON summary instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// A network on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ModelArg {
+    /// TrajDiff: object trajectories from mass and action.
+    Traj,
+    /// HandDiff: both hands' keypoints from the trajectory, mass and action.
+    Hand,
+    /// ConNet: per-vertex hand contacts from keypoints, trajectory, mass and action.
+    Contact,
+    /// RatioNet: the mass-dependent timing along a drawn path.
+    Ratio,
+    /// All networks, one after another.
+    All,
+}
+
+/// HandDiff's architecture on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum HandArchArg {
+    /// The paper's 2D UNet (four levels, C = 16).
+    Conv2d,
+    /// The temporal 1D UNet (two levels, C = 128).
+    Temporal1d,
+}
+
+/// A Burn backend on the command line.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum DeviceArg {
+    /// Burn's pure-Rust CPU backend (rayon, SIMD): the fast one here.
+    Flex,
+    /// Burn's ndarray CPU backend (build with `--features ndarray`).
+    #[cfg(feature = "ndarray")]
+    Ndarray,
 }
 
 /// Flags of `macs capture`.

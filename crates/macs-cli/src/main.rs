@@ -2,8 +2,12 @@
 
 mod args;
 mod capture;
+mod clips;
+mod eval;
 mod hand;
+mod pack;
 mod plot;
+mod train;
 
 use std::process::ExitCode;
 
@@ -25,5 +29,8 @@ fn run(args: Args) -> anyhow::Result<()> {
     match args.command {
         Command::Hand(hand_args) => hand::run(&hand_args),
         Command::Capture(capture_args) => capture::run(&capture_args),
+        Command::Train(train_args) => train::run(&train_args),
+        Command::Eval(eval_args) => eval::run(&eval_args),
+        Command::Pack(pack_args) => pack::run(&pack_args),
     }
 }

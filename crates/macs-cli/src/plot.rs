@@ -3,6 +3,7 @@
 use std::path::Path;
 
 use anyhow::{Context, anyhow};
+use macs::core::training::LossLog;
 use macs::fit::capture::stats::{MassStats, TRENDS};
 use plotters::prelude::*;
 
@@ -55,6 +56,69 @@ pub fn plot_trends(masses: &[MassStats], path: &Path, overwrite: bool) -> anyhow
         }
         root.present().map_err(|e| anyhow!("{e}"))?;
     }
+    write_png(width, height, pixels, path, overwrite)
+}
+
+/// The objective of a training run against the step (log scale), raw and smoothed.
+pub fn plot_losses(log: &LossLog, model: &str, path: &Path) -> anyhow::Result<()> {
+    register_font()?;
+    let points: Vec<(f64, f64)> = log
+        .rows()
+        .iter()
+        .filter_map(|row| {
+            let loss = *row.losses.first()?;
+            (loss > 0.0).then_some((row.step as f64, loss))
+        })
+        .collect();
+    let Some(&(last_step, _)) = points.last() else {
+        return Ok(()); // nothing trained yet
+    };
+    let mut smoothed = Vec::with_capacity(points.len());
+    let mut mean = points[0].1;
+    for &(step, loss) in &points {
+        mean = 0.98 * mean + 0.02 * loss;
+        smoothed.push((step, mean));
+    }
+    let low = points.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
+    let high = points.iter().map(|p| p.1).fold(0.0, f64::max);
+    let (width, height) = (900u32, 540u32);
+    let mut pixels = vec![255u8; (width * height * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut pixels, (width, height)).into_drawing_area();
+        let name = log.names().first().map_or("loss", String::as_str);
+        let mut chart = ChartBuilder::on(&root)
+            .caption(format!("{model}: {name} loss"), ("sans-serif", 22))
+            .margin(14)
+            .x_label_area_size(40)
+            .y_label_area_size(64)
+            .build_cartesian_2d(0.0..last_step.max(1.0), (low * 0.9..high * 1.1).log_scale())
+            .map_err(|e| anyhow!("{e}"))?;
+        chart
+            .configure_mesh()
+            .x_desc("step")
+            .label_style(("sans-serif", 13))
+            .draw()
+            .map_err(|e| anyhow!("{e}"))?;
+        let faint = RGBColor(160, 190, 230);
+        chart
+            .draw_series(LineSeries::new(points, faint.stroke_width(1)))
+            .map_err(|e| anyhow!("{e}"))?;
+        chart
+            .draw_series(LineSeries::new(smoothed, BLUE.stroke_width(2)))
+            .map_err(|e| anyhow!("{e}"))?;
+        root.present().map_err(|e| anyhow!("{e}"))?;
+    }
+    write_png(width, height, pixels, path, true)
+}
+
+/// Encodes an RGB buffer as PNG and writes it atomically.
+fn write_png(
+    width: u32,
+    height: u32,
+    pixels: Vec<u8>,
+    path: &Path,
+    overwrite: bool,
+) -> anyhow::Result<()> {
     let image = image::RgbImage::from_raw(width, height, pixels).context("image buffer size")?;
     let mut png = Vec::new();
     image

@@ -13,8 +13,12 @@ pub mod diffusion;
 pub mod export;
 pub mod hand;
 pub mod mesh;
+pub mod metrics;
 pub mod nets;
 pub mod object;
 pub mod rotation;
+pub mod seed;
+pub mod training;
 
+pub use burn;
 pub use glam;

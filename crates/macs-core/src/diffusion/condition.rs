@@ -69,6 +69,18 @@ pub fn condition_vector(
     Ok(vector)
 }
 
+/// `condition` `[batch, CONDITION_DIM]` with the mass feature zeroed: what a network trained
+/// without mass conditioning (the ablation of the paper's Table 4) sees, whatever the mass.
+pub fn without_mass(condition: Tensor<2>) -> Tensor<2> {
+    let mut mask = [1.0f32; CONDITION_DIM];
+    mask[0] = 0.0;
+    let mask: Tensor<2> = Tensor::from_data(
+        TensorData::new(mask.to_vec(), [1, CONDITION_DIM]),
+        &condition.device(),
+    );
+    condition * mask // [batch, CONDITION_DIM]
+}
+
 /// Stacks per-sample condition vectors into the `[batch, CONDITION_DIM]` tensor a network
 /// takes, in the device's default float dtype.
 pub fn condition_tensor(rows: &[[f32; CONDITION_DIM]], device: &Device) -> Tensor<2> {

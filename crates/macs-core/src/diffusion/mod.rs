@@ -44,6 +44,7 @@ mod error;
 mod forward;
 mod noise_source;
 mod predictor;
+mod sampler;
 mod schedule;
 #[cfg(test)]
 mod test_support;
@@ -51,6 +52,7 @@ mod test_support;
 pub use beta_schedule::BetaSchedule;
 pub use condition::{
     CONDITION_DIM, REFERENCE_MASS_KG, condition_tensor, condition_vector, mass_feature,
+    without_mass,
 };
 pub use ddim::{DdimOptions, ddim_timesteps, sample_ddim};
 pub use ddpm::{DdpmOptions, DdpmVariance, sample_ddpm};
@@ -58,4 +60,5 @@ pub use embedding::timestep_embedding;
 pub use error::DiffusionError;
 pub use noise_source::NoiseSource;
 pub use predictor::{ClipRange, NoisePredictor};
+pub use sampler::Sampler;
 pub use schedule::NoiseSchedule;

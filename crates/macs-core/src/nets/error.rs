@@ -23,6 +23,26 @@ pub enum NetError {
         /// Frames of the offending clip.
         got: usize,
     },
+    /// A clip's hand meshes have another vertex count than the network predicts contacts for.
+    #[error("clip {clip} has {got} vertices per hand, but the network has {expected}")]
+    VertexCountMismatch {
+        /// Index of the offending clip in the batch.
+        clip: usize,
+        /// Vertices per hand of the network.
+        expected: usize,
+        /// Vertices per hand of the clip.
+        got: usize,
+    },
+    /// A path (given, or asked for by a resampling) needs a start and an end.
+    #[error("a path needs at least 2 points, got {got}")]
+    TooFewPathPoints {
+        /// The number of points given or asked for.
+        got: usize,
+    },
+    /// All points of a path coincide, so it has no direction to travel and no arc length to
+    /// resample by.
+    #[error("the path has zero length: all its points coincide")]
+    ZeroLengthPath,
     /// A tensor has the wrong shape for this network.
     #[error("expected a tensor of shape {expected}, got {got:?}")]
     ShapeMismatch {
@@ -43,6 +63,20 @@ pub enum NetError {
     #[error("could not read tensor data: {reason}")]
     TensorData {
         /// What Burn reported.
+        reason: String,
+    },
+    /// A config could not be written or read as JSON.
+    #[error("model config: {reason}")]
+    Config {
+        /// What serde reported.
+        reason: String,
+    },
+    /// Weights do not fit the model their config describes, or are not a weights file at all.
+    #[error("weights do not fit the {model} model: {reason}")]
+    Weights {
+        /// Which network.
+        model: &'static str,
+        /// What Burn reported (missing or unused tensors, shape mismatches, a bad header).
         reason: String,
     },
     /// The diffusion core refused the input (mass, timesteps, shapes).

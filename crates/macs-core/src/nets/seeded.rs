@@ -2,12 +2,13 @@
 //!
 //! Burn's initialisers draw from the backend's process-wide generator (`Device::seed`), which
 //! tests and samplers on other threads share, so two runs of the same config would start from
-//! different weights. This draws the same distribution as Burn's defaults for `Conv1d` and
-//! `Linear`, U(−k, k) with k = 1/√fan_in for weights and biases alike (PyTorch's default too),
-//! from a ChaCha8 stream owned by the caller: one config and seed give one set of weights.
+//! different weights. This draws the same distribution as Burn's defaults for `Conv1d`,
+//! `Conv2d` and `Linear`, U(−k, k) with k = 1/√fan_in for weights and biases alike (PyTorch's
+//! default too), from a ChaCha8 stream owned by the caller: one config and seed give one set of
+//! weights.
 
 use burn::module::Param;
-use burn::nn::conv::{Conv1d, Conv1dConfig};
+use burn::nn::conv::{Conv1d, Conv1dConfig, Conv2d, Conv2dConfig};
 use burn::nn::{Linear, LinearConfig};
 use burn::tensor::{Device, Tensor, TensorData};
 use rand::{Rng, SeedableRng};
@@ -50,6 +51,20 @@ impl SeededInit {
         conv.weight = self.uniform(shape, fan_in, device);
         if config.bias {
             conv.bias = Some(self.uniform([config.channels_out], fan_in, device));
+        }
+        conv
+    }
+
+    /// `config.init(device)` with seeded weights (`[out, in, kernel rows, kernel columns]`)
+    /// and bias (groups are not used here).
+    pub(crate) fn conv2d(&mut self, config: &Conv2dConfig, device: &Device) -> Conv2d {
+        let mut conv = config.init(device);
+        let [channels_in, channels_out] = config.channels;
+        let [rows, columns] = config.kernel_size;
+        let fan_in = channels_in * rows * columns;
+        conv.weight = self.uniform([channels_out, channels_in, rows, columns], fan_in, device);
+        if config.bias {
+            conv.bias = Some(self.uniform([channels_out], fan_in, device));
         }
         conv
     }

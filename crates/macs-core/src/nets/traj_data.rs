@@ -141,11 +141,12 @@ pub struct TrajBatch {
 ///
 /// [`NetError::EmptyBatch`] for no clips, [`NetError::FrameMismatch`] when frame counts
 /// differ, and [`NetError::Diffusion`] for a mass the condition cannot encode.
-pub fn trajectory_batch(
-    clips: &[Clip],
+pub fn trajectory_batch<'a>(
+    clips: impl IntoIterator<Item = &'a Clip>,
     stats: &TrajDataStats,
     device: &Device,
 ) -> Result<TrajBatch, NetError> {
+    let clips: Vec<&Clip> = clips.into_iter().collect();
     let frames = clips.first().ok_or(NetError::EmptyBatch)?.frames();
     let mut values = Vec::with_capacity(clips.len() * TRAJ_CHANNELS * frames);
     let mut conditions: Vec<[f32; CONDITION_DIM]> = Vec::with_capacity(clips.len());

@@ -7,7 +7,7 @@ use burn::module::Module;
 use burn::tensor::{Device, Tensor};
 
 use super::{TRAJ_CHANNELS, TrajDataStats, UNet1d, UNet1dConfig};
-use crate::diffusion::{DiffusionError, NoiseSchedule};
+use crate::diffusion::{DiffusionError, NoiseSchedule, without_mass};
 
 /// Everything that defines a TrajDiff model besides its weights: the network size, the
 /// diffusion length and the data normalisation it was trained with.
@@ -30,12 +30,17 @@ pub struct TrajDiffConfig {
     /// Seed of the initial weights.
     #[config(default = 0)]
     pub seed: u64,
+    /// Whether the network sees the mass; `false` is the ablation of the paper's Table 4,
+    /// trained and sampled with the mass feature zeroed.
+    #[config(default = true)]
+    pub mass_conditioned: bool,
 }
 
 /// TrajDiff's noise predictor ε_θ(x_t, t, c).
 #[derive(Module, Debug)]
 pub struct TrajDiff {
     unet: UNet1d,
+    mass_conditioned: bool,
 }
 
 impl TrajDiffConfig {
@@ -81,6 +86,7 @@ impl TrajDiffConfig {
     pub fn init(&self, device: &Device) -> TrajDiff {
         TrajDiff {
             unet: self.unet().init(device),
+            mass_conditioned: self.mass_conditioned,
         }
     }
 }
@@ -90,6 +96,11 @@ impl TrajDiff {
     /// `[batch, 21, frames]` at the 0-based steps `t` (one per item) under the conditions
     /// `condition` `[batch, 7]`.
     pub fn forward(&self, x_t: Tensor<3>, t: &[usize], condition: Tensor<2>) -> Tensor<3> {
+        let condition = if self.mass_conditioned {
+            condition
+        } else {
+            without_mass(condition) // [batch, 7]
+        };
         self.unet.forward(x_t, t, condition) // [batch, 21, frames]
     }
 }
@@ -138,5 +149,21 @@ mod tests {
         assert_eq!(back.stats, config.stats);
         assert_eq!((back.base_channels, back.diffusion_steps), (8, 50));
         assert_eq!(back.schedule().unwrap().steps(), 50);
+        // Every field is required: a config from another version is refused, not guessed.
+        let mut old = serde_json::to_value(&config).unwrap();
+        old.as_object_mut().unwrap().remove("mass_conditioned");
+        assert!(serde_json::from_value::<TrajDiffConfig>(old).is_err());
+    }
+
+    #[test]
+    fn without_mass_conditioning_the_mass_changes_nothing() {
+        let device = Device::flex();
+        let model = config().with_mass_conditioned(false).init(&device);
+        let x: Tensor<3> = NoiseSource::new(4).gaussian([1, 21, 12], &device);
+        let run = |mass| {
+            let c = condition_tensor(&[condition_vector(mass, None).unwrap()], &device);
+            model.forward(x.clone(), &[7], c).into_data()
+        };
+        assert_eq!(run(0.175), run(4.9));
     }
 }

@@ -11,13 +11,12 @@
 //! λ_geo weighs each batch item by its own step.
 
 use burn::config::Config;
-use burn::tensor::{Int, Tensor, TensorData};
+use burn::tensor::Tensor;
 
+use super::motion_terms::{
+    MotionTerms, check_loss_inputs, geo_weights, per_item_mse, point_distances, read_values,
+};
 use super::{NetError, TRAJ_CHANNELS};
-
-/// Added under the square root of each pairwise distance: the gradient of √x is infinite at 0,
-/// which a prediction with two coinciding vertices would otherwise hit.
-const DISTANCE_EPSILON: f32 = 1e-8;
 
 /// The weights inside λ_geo(·) of Eq. 20; the defaults are the paper's.
 #[derive(Config, Debug)]
@@ -90,7 +89,7 @@ impl TrajLoss {
     ///
     /// [`NetError::TensorData`] when the values cannot be read back.
     pub fn values(&self) -> Result<TrajLossValues, NetError> {
-        let parts = [
+        let [total, simple, rec, vel, acc, ref_position, ref_distance] = read_values([
             &self.total,
             &self.simple,
             &self.rec,
@@ -98,22 +97,15 @@ impl TrajLoss {
             &self.acc,
             &self.ref_position,
             &self.ref_distance,
-        ];
-        let all = Tensor::cat(parts.map(|p| p.clone().detach()).to_vec(), 0); // [7]
-        let v = all
-            .try_into_vec_as::<f32>()
-            .map_err(|error| NetError::TensorData {
-                reason: format!("{error:?}"),
-            })?;
-        let get = |i: usize| v.get(i).copied().map_or(f64::NAN, f64::from);
+        ])?;
         Ok(TrajLossValues {
-            total: get(0),
-            simple: get(1),
-            rec: get(2),
-            vel: get(3),
-            acc: get(4),
-            ref_position: get(5),
-            ref_distance: get(6),
+            total,
+            simple,
+            rec,
+            vel,
+            acc,
+            ref_position,
+            ref_distance,
         })
     }
 }
@@ -135,29 +127,16 @@ pub fn traj_loss(
     steps: usize,
     weights: &TrajLossWeights,
 ) -> Result<TrajLoss, NetError> {
-    let [batch, channels, frames] = x0.dims();
-    let shapes = [eps_hat.dims(), eps.dims(), x0_hat.dims()];
-    if channels != TRAJ_CHANNELS
-        || frames < 3
-        || t.len() != batch
-        || shapes.iter().any(|s| *s != x0.dims())
-    {
-        let got = vec![batch, channels, frames, t.len()];
-        let expected = "[batch, 21, frames ≥ 3] for all four, and one step per item";
-        return Err(NetError::ShapeMismatch { expected, got });
-    }
+    let expected = "[batch, 21, frames ≥ 3] for all four, and one step per item";
+    check_loss_inputs([&eps_hat, &eps, &x0_hat, &x0], t, TRAJ_CHANNELS, expected)?;
     let simple = per_item_mse(eps_hat, eps); // [batch]
-    let rec = per_item_mse(x0_hat.clone(), x0.clone()); // [batch]
-    let (vel_hat, vel) = (difference(x0_hat.clone()), difference(x0.clone())); // [batch, 21, frames − 1]
-    let acc = per_item_mse(difference(vel_hat.clone()), difference(vel.clone())); // [batch]
-    let vel = per_item_mse(vel_hat, vel); // [batch]
-    let (vertices_hat, vertices) = (reference_vertices(x0_hat), reference_vertices(x0)); // [batch, 6, 3, frames]
+    let vertices_hat = reference_vertices(x0_hat.clone()); // [batch, 6, 3, frames]
+    let vertices = reference_vertices(x0.clone()); // [batch, 6, 3, frames]
+    let MotionTerms { rec, vel, acc } = MotionTerms::new(x0_hat, x0); // [batch] each
     let ref_position = per_item_mse(vertices_hat.clone(), vertices.clone()); // [batch]
     let ref_distance = per_item_mse(pair_distances(vertices_hat), pair_distances(vertices)); // [batch]
 
-    let lambda: Vec<f32> = t.iter().map(|&t| geo_weight(t, steps) as f32).collect();
-    let device = simple.device();
-    let lambda: Tensor<1> = Tensor::from_data(TensorData::new(lambda, [batch]), &device); // [batch]
+    let lambda = geo_weights(t, steps, &simple); // [batch]
     let geometric = rec.clone() * weights.rec
         + vel.clone() * weights.vel
         + acc.clone() * weights.acc
@@ -174,22 +153,6 @@ pub fn traj_loss(
     })
 }
 
-/// Mean squared difference per batch item, `[batch, …] → [batch]`.
-fn per_item_mse<const D: usize>(a: Tensor<D>, b: Tensor<D>) -> Tensor<1> {
-    let dims = a.dims();
-    let batch = dims[0];
-    let elements = dims.iter().skip(1).product::<usize>();
-    let error = (a - b).square(); // [batch, …]
-    let per_item: Tensor<2> = error.reshape([batch, elements]); // [batch, elements]
-    per_item.mean_dim(1).reshape([batch]) // [batch]
-}
-
-/// First difference along the frames, `[batch, channels, frames] → [.., frames − 1]`.
-fn difference(x: Tensor<3>) -> Tensor<3> {
-    let frames = x.dims()[2];
-    x.clone().narrow(2, 1, frames - 1) - x.narrow(2, 0, frames - 1) // [batch, channels, frames − 1]
-}
-
 /// The reference-vertex block, `[batch, 21, frames] → [batch, 6, 3, frames]`.
 fn reference_vertices(x: Tensor<3>) -> Tensor<4> {
     let [batch, _, frames] = x.dims();
@@ -199,27 +162,16 @@ fn reference_vertices(x: Tensor<3>) -> Tensor<4> {
 /// The 15 distances between the 6 vertices per frame, `[batch, 6, 3, frames] →
 /// [batch, 15, frames]`, pairs (i, j) with i < j in lexicographic order.
 pub(crate) fn pair_distances(vertices: Tensor<4>) -> Tensor<3> {
-    let [batch, _, _, frames] = vertices.dims();
-    let pairs: Vec<(i32, i32)> = (0..6)
+    let pairs: Vec<(usize, usize)> = (0..6)
         .flat_map(|i| (i + 1..6).map(move |j| (i, j)))
         .collect();
-    let device = vertices.device();
-    let index = |pick: fn(&(i32, i32)) -> i32| {
-        let values: Vec<i32> = pairs.iter().map(pick).collect();
-        Tensor::<1, Int>::from_ints(TensorData::new(values, [pairs.len()]), &device)
-    };
-    let first = vertices.clone().select(1, index(|p| p.0)); // [batch, 15, 3, frames]
-    let second = vertices.select(1, index(|p| p.1)); // [batch, 15, 3, frames]
-    let squared = (first - second).square().sum_dim(2); // [batch, 15, 1, frames]
-    (squared + DISTANCE_EPSILON)
-        .sqrt()
-        .reshape([batch, pairs.len(), frames]) // [batch, 15, frames]
+    point_distances(vertices, &pairs) // [batch, 15, frames]
 }
 
 #[cfg(test)]
 #[allow(clippy::unwrap_used, clippy::expect_used)]
 mod tests {
-    use burn::tensor::Device;
+    use burn::tensor::{Device, TensorData};
     use glam::{DQuat, DVec3};
 
     use super::*;

@@ -45,6 +45,7 @@ use burn::tensor::{Device, Tensor};
 use super::embedding::StepConditionEmbedding;
 use super::residual1d::{ResidualBlock1d, conv3};
 use super::seeded::SeededInit;
+use super::upsample::upsample_to;
 
 /// How to build a [`UNet1d`].
 #[derive(Config, Debug)]
@@ -156,17 +157,6 @@ impl UNet1d {
         let h = self.up0.forward(h, e); // [batch, C, L]
         self.output.forward(silu(self.out_norm.forward(h))) // [batch, channels_out, L]
     }
-}
-
-/// Nearest-neighbour ×2 along the frames, cut to the frame count of `skip`.
-fn upsample_to(x: Tensor<3>, skip: &Tensor<3>) -> Tensor<3> {
-    let [batch, channels, frames] = x.dims();
-    let target = skip.dims()[2];
-    let doubled = x
-        .unsqueeze_dim::<4>(3) // [batch, channels, frames, 1]
-        .repeat_dim(3, 2) // [batch, channels, frames, 2]
-        .reshape([batch, channels, 2 * frames]); // [batch, channels, 2 frames]
-    doubled.narrow(2, 0, target.min(2 * frames)) // [batch, channels, target]
 }
 
 #[cfg(test)]

@@ -11,7 +11,6 @@ pub mod grasp;
 pub mod hands;
 pub mod protocol;
 mod record;
-mod seed;
 pub mod stats;
 pub mod subject;
 pub mod take;
@@ -20,9 +19,9 @@ pub mod trajectory;
 
 pub use choreography::{Choreography, Flight, TakeStyle, choreograph};
 pub use grasp::{GraspRequest, HandGrasp, plan_grasp, support_from_load};
+pub use macs_core::seed::derive_seed;
 pub use protocol::{CaptureConfig, DatasetError, TRAINING_MASSES_KG, capture_dataset};
 pub use record::to_clip;
-pub use seed::derive_seed;
 pub use subject::Subject;
 pub use take::{
     CONTACT_DISTANCE_M, CaptureError, CapturedTake, ClipSettings, TakePlan, TakeSpec, capture_take,

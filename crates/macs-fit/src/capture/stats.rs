@@ -8,6 +8,9 @@ use glam::{DQuat, DVec3};
 use macs_core::action::Action;
 use macs_core::data::Clip;
 use macs_core::hand::{HandModel, HandParams, HandPose, HandRegion, HandShape, HandTemplate, Side};
+use macs_core::metrics::{
+    ObjectMotion, RegionContacts, TREND_SLACK, group_by_mass, is_monotone, object_centres,
+};
 use macs_core::rotation::Rotation6d;
 
 /// What one clip shows.
@@ -69,78 +72,55 @@ pub struct MassStats {
 }
 
 /// Computes the statistics of `clip`; `template` supplies the hand mesh its shapes apply to.
+///
+/// Peak speed, peak held acceleration and the contact counts are those of the evaluation
+/// metrics ([`macs_core::metrics::ObjectMotion`], [`macs_core::metrics::RegionContacts`]), so
+/// the dataset and generated clips are measured alike.
 pub fn clip_stats(clip: &Clip, template: &Arc<HandTemplate>) -> ClipStats {
     let n = clip.frames();
-    let fps = clip.fps();
-    let translation = clip.object_translation();
-    let centre = |i: usize| {
-        DVec3::new(
-            translation[[i, 0]].into(),
-            translation[[i, 1]].into(),
-            translation[[i, 2]].into(),
-        )
-    };
+    let centres = object_centres(clip);
     let flight = clip.in_flight();
+    let motion = ObjectMotion::of_clip(clip);
+    let regions = HandRegion::of_vertices(template.weights());
+    // A template of another vertex count cannot label this clip's vertices: count no contacts
+    // rather than misattribute them.
+    let contacts = RegionContacts::of_clip(clip, &regions).unwrap_or_default();
     let mut stats = ClipStats {
         mass_kg: clip.mass_kg(),
         action: clip.action(),
-        peak_speed_m_s: 0.0,
-        peak_acceleration_m_s2: 0.0,
+        peak_speed_m_s: motion.peak_speed_m_s,
+        peak_acceleration_m_s2: motion.peak_held_acceleration_m_s2,
         range_m: 0.0,
         apex_m: None,
-        palm_contacts: 0,
-        fingertip_contacts: 0,
-        contacts: 0,
-        flight_contacts: 0,
+        palm_contacts: contacts.palm,
+        fingertip_contacts: contacts.fingertip,
+        contacts: contacts.held(),
+        flight_contacts: contacts.in_flight,
         max_penetration_mm: 0.0,
         deep_frames: 0,
         frames: n,
     };
     for i in 0..n {
-        stats.range_m = stats.range_m.max(centre(i).distance(centre(0)));
-        if i > 0 && i + 1 < n {
-            stats.peak_speed_m_s = stats
-                .peak_speed_m_s
-                .max((centre(i + 1) - centre(i - 1)).length() * 0.5 * fps);
-            if !(flight[i - 1] || flight[i] || flight[i + 1]) {
-                let a = (centre(i + 1) - 2.0 * centre(i) + centre(i - 1)) * (fps * fps);
-                stats.peak_acceleration_m_s2 = stats.peak_acceleration_m_s2.max(a.length());
-            }
-        }
+        stats.range_m = stats.range_m.max(centres[i].distance(centres[0]));
         if flight[i] {
             let release = (0..i).rev().find(|&j| !flight[j]).unwrap_or(0);
-            let rise = centre(i).y - centre(release).y;
+            let rise = centres[i].y - centres[release].y;
             stats.apex_m = Some(stats.apex_m.unwrap_or(0.0).max(rise));
         }
     }
-    let regions = HandRegion::of_vertices(template.weights());
     let radius = clip.object_radius_m();
     for side in Side::BOTH {
         let h = side as usize;
         let Some(model) = hand_of(clip, template, side) else {
             continue;
         };
-        for i in 0..n {
-            if flight[i] {
-                stats.flight_contacts += clip.contacts().count(i, side);
-            } else {
-                for (v, region) in regions.iter().enumerate() {
-                    if clip.contact(i, side, v) {
-                        stats.contacts += 1;
-                        match region {
-                            HandRegion::Palm => stats.palm_contacts += 1,
-                            HandRegion::Fingertip => stats.fingertip_contacts += 1,
-                            HandRegion::Finger => {}
-                        }
-                    }
-                }
-            }
-            let params = params_of(clip, i, h, centre(i));
+        for (i, &centre) in centres.iter().enumerate() {
+            let params = params_of(clip, i, h, centre);
             let depth = model
                 .pose(&params)
                 .vertices()
                 .iter()
-                .map(|x| radius - x.distance(centre(i)))
+                .map(|x| radius - x.distance(centre))
                 .fold(0.0, f64::max);
             stats.max_penetration_mm = stats.max_penetration_mm.max(1e3 * depth);
             if depth > 0.005 {
@@ -177,13 +157,9 @@ fn params_of(clip: &Clip, frame: usize, hand: usize, centre: DVec3) -> HandParam
 
 /// Groups clip statistics by mass, lightest first.
 pub fn by_mass(clips: &[ClipStats]) -> Vec<MassStats> {
-    let mut masses: Vec<f64> = clips.iter().map(|c| c.mass_kg).collect();
-    masses.sort_by(f64::total_cmp);
-    masses.dedup();
-    masses
+    group_by_mass(clips, |c| c.mass_kg)
         .into_iter()
-        .map(|mass_kg| {
-            let of: Vec<&ClipStats> = clips.iter().filter(|c| c.mass_kg == mass_kg).collect();
+        .map(|(mass_kg, of)| {
             let mean = |f: &dyn Fn(&ClipStats) -> f64| {
                 of.iter().map(|c| f(c)).sum::<f64>() / of.len().max(1) as f64
             };
@@ -264,17 +240,11 @@ pub const TRENDS: [Trend; 6] = [
 ];
 
 impl Trend {
-    /// Whether the trend holds over `stats`, lightest first: never reversed by more than 0.5 %
-    /// (light masses share speed- and reach-bound strokes, and differ only by tremor).
+    /// Whether the trend holds over `stats`, lightest first: never reversed by more than
+    /// [`TREND_SLACK`] (0.5 %; light masses share speed- and reach-bound strokes, and differ
+    /// only by tremor).
     pub fn holds(&self, stats: &[MassStats]) -> bool {
-        stats.windows(2).all(|w| {
-            let (a, b) = ((self.value)(&w[0]), (self.value)(&w[1]));
-            let slack = 0.005 * a.abs().max(b.abs());
-            if self.increasing {
-                b >= a - slack
-            } else {
-                b <= a + slack
-            }
-        })
+        let values: Vec<f64> = stats.iter().map(self.value).collect();
+        is_monotone(&values, self.increasing, TREND_SLACK)
     }
 }

@@ -5,7 +5,7 @@ use macs_core::hand::{HandShape, Side};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::seed::derive_seed;
+use macs_core::seed::derive_seed;
 
 /// One performer. Ranges follow `../shared/notes/capture-physics.md` and the sources cited in
 /// `docs/dataset.md`; each subject is drawn once from its seed and stays fixed for all takes.

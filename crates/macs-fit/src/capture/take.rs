@@ -12,11 +12,11 @@ use rand_chacha::ChaCha8Rng;
 use super::choreography::{Choreography, TakeStyle, choreograph};
 use super::grasp::{GraspRequest, HandGrasp, fingertip_capacity_n, plan_grasp, support_from_load};
 use super::hands::{blend, free_params, role_params};
-use super::seed::derive_seed;
 use super::subject::Subject;
 use super::timing::{TimingError, minimum_jerk};
 use super::trajectory::{Support, integrate_rotation};
 use crate::{FitConfig, FitError, FittedFrame, SequenceTargets, fit_sequence};
+use macs_core::seed::derive_seed;
 
 /// A hand vertex within this distance of the surface (or inside) touches: the paper's 5 mm.
 pub const CONTACT_DISTANCE_M: f64 = 0.005;

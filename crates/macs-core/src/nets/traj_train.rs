@@ -1,10 +1,15 @@
-//! [`train_step`]: one Adam step of TrajDiff on Eq. 20, the page-long loop body that a
-//! training command repeats (seeding, data order, logging and checkpoints are the caller's).
+//! TrajDiff's training: [`train_step`], one Adam step on Eq. 20, and [`TrajTraining`], the
+//! [`Trainable`] that the training loop repeats it through (data order, logging and
+//! checkpoints are the loop's).
 
 use burn::optim::{GradientsParams, ModuleOptimizer};
 use burn::tensor::Device;
 
-use super::{NetError, TrajBatch, TrajDiff, TrajLossValues, TrajLossWeights, traj_loss};
+use super::{
+    NetError, Trainable, TrajBatch, TrajDataStats, TrajDiff, TrajDiffConfig, TrajLossValues,
+    TrajLossWeights, traj_loss, trajectory_batch,
+};
+use crate::data::Clip;
 use crate::diffusion::{NoiseSchedule, NoiseSource};
 
 /// Draws t ~ U{0…T−1} and ε ~ N(0, I) from `noise`, noises `batch.x0` (Eq. 4), predicts ε̂,
@@ -32,7 +37,7 @@ use crate::diffusion::{NoiseSchedule, NoiseSource};
 /// let device = Device::flex().autodiff();
 /// let clips = [Clip::example(8, 4)?];
 /// let stats = TrajDataStats::from_clips(&clips)?;
-/// let config = TrajDiffConfig::new(stats).with_base_channels(8).with_diffusion_steps(std::env::var("TT").map(|v| v.parse().unwrap()).unwrap_or(50));
+/// let config = TrajDiffConfig::new(stats).with_base_channels(8).with_diffusion_steps(50);
 /// let (mut model, schedule) = (config.init(&device), config.schedule()?);
 /// let mut optimizer = AdamConfig::new().init();
 /// let batch = trajectory_batch(&clips, &stats, &device)?;
@@ -73,6 +78,115 @@ pub fn train_step(
     let values = loss.values()?;
     let grads = GradientsParams::from_grads(loss.total.backward(), &model);
     Ok((optimizer.step(learning_rate, model, grads), values))
+}
+
+/// TrajDiff's [`Trainable`]: the training clips, the model config (whose statistics come from
+/// those clips), the schedule and the loss weights.
+#[derive(Debug, Clone)]
+pub struct TrajTraining {
+    config: TrajDiffConfig,
+    schedule: NoiseSchedule,
+    weights: TrajLossWeights,
+    clips: Vec<Clip>,
+}
+
+impl TrajTraining {
+    /// Training on `clips` with `config`, whose `stats` are replaced by the clips' own (a model
+    /// is always normalised by the data it was trained on).
+    ///
+    /// # Errors
+    ///
+    /// [`NetError::EmptyBatch`] for no clips, [`NetError::Diffusion`] for a config with no
+    /// diffusion steps.
+    pub fn new(
+        config: TrajDiffConfig,
+        weights: TrajLossWeights,
+        clips: Vec<Clip>,
+    ) -> Result<Self, NetError> {
+        let config = TrajDiffConfig {
+            stats: TrajDataStats::from_clips(&clips)?,
+            ..config
+        };
+        let schedule = config.schedule()?;
+        Ok(Self {
+            config,
+            schedule,
+            weights,
+            clips,
+        })
+    }
+
+    /// The config the model is trained with, statistics included.
+    pub fn config(&self) -> &TrajDiffConfig {
+        &self.config
+    }
+}
+
+impl Trainable for TrajTraining {
+    type Model = TrajDiff;
+
+    fn name(&self) -> &'static str {
+        "traj"
+    }
+
+    fn loss_names(&self) -> &'static [&'static str] {
+        &[
+            "total",
+            "simple",
+            "rec",
+            "vel",
+            "acc",
+            "ref_position",
+            "ref_distance",
+        ]
+    }
+
+    fn examples(&self) -> usize {
+        self.clips.len()
+    }
+
+    fn config_json(&self) -> Result<String, NetError> {
+        serde_json::to_string_pretty(&self.config).map_err(|error| NetError::Config {
+            reason: error.to_string(),
+        })
+    }
+
+    fn init(&self, device: &Device) -> TrajDiff {
+        self.config.init(device)
+    }
+
+    fn step(
+        &self,
+        model: TrajDiff,
+        optimizer: &mut ModuleOptimizer,
+        batch: &[usize],
+        noise: &mut NoiseSource,
+        learning_rate: f64,
+        device: &Device,
+    ) -> Result<(TrajDiff, Vec<f64>), NetError> {
+        let clips = batch.iter().map(|&i| &self.clips[i]);
+        let batch = trajectory_batch(clips, &self.config.stats, device)?;
+        let (model, l) = train_step(
+            model,
+            optimizer,
+            &batch,
+            &self.schedule,
+            noise,
+            &self.weights,
+            learning_rate,
+            device,
+        )?;
+        let losses = vec![
+            l.total,
+            l.simple,
+            l.rec,
+            l.vel,
+            l.acc,
+            l.ref_position,
+            l.ref_distance,
+        ];
+        Ok((model, losses))
+    }
 }
 
 #[cfg(test)]

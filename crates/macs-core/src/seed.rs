@@ -1,4 +1,5 @@
-//! Seeds for every random choice of the capture, derived from the one the user gives.
+//! Independent seeds for every random choice (a capture's takes, a training run's batches),
+//! derived from the one seed the user gives.
 
 /// Mixes a base seed with a path of integers (what is being drawn, for which subject, take …)
 /// into an independent seed. SplitMix64 finalisation per step: cheap, and adjacent inputs give

@@ -1,0 +1,33 @@
+//! Loading the clips of a captured dataset that a command works on.
+
+use std::path::Path;
+
+use anyhow::{Context, bail};
+use macs::core::data::{Clip, Dataset, Split};
+use rayon::prelude::*;
+
+/// The clips of the dataset in `dir` whose split `wanted` accepts, loaded in parallel;
+/// `what` names them in the error for an empty selection ("training", "held-out").
+pub fn load_clips(
+    dir: &Path,
+    wanted: impl Fn(Split) -> bool,
+    what: &str,
+) -> anyhow::Result<Vec<Clip>> {
+    let dataset =
+        Dataset::open(dir).with_context(|| format!("opening the dataset in {}", dir.display()))?;
+    let entries: Vec<_> = dataset
+        .clips(None)
+        .filter(|entry| wanted(entry.split))
+        .collect();
+    if entries.is_empty() {
+        bail!("{} has no {what} clips", dir.display());
+    }
+    entries
+        .par_iter()
+        .map(|entry| {
+            dataset
+                .load(entry)
+                .with_context(|| format!("loading {}", entry.file))
+        })
+        .collect()
+}

@@ -1,0 +1,225 @@
+//! `macs train`: train one network (or all four) on a captured dataset.
+
+use std::io::IsTerminal;
+
+use anyhow::{Context, bail};
+use indicatif::{ProgressBar, ProgressStyle};
+use macs::core::burn::tensor::Device;
+use macs::core::data::Split;
+use macs::core::nets::{
+    ConNetConfig, ContactDataStats, ContactTraining, HandArchitecture, HandDataStats,
+    HandDiffConfig, HandLossWeights, HandTraining, RatioNetConfig, RatioTraining, Trainable,
+    TrajDataStats, TrajDiffConfig, TrajLossWeights, TrajTraining,
+};
+use macs::core::training::{LossLog, RunSettings, RunSummary, StepReport, train};
+
+use crate::args::{DeviceArg, HandArchArg, ModelArg, TrainArgs};
+use crate::clips::load_clips;
+use crate::plot::plot_losses;
+
+/// One network of the cascade.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Network {
+    Traj,
+    Hand,
+    Contact,
+    Ratio,
+}
+
+impl Network {
+    fn of(model: ModelArg) -> Vec<Network> {
+        match model {
+            ModelArg::Traj => vec![Network::Traj],
+            ModelArg::Hand => vec![Network::Hand],
+            ModelArg::Contact => vec![Network::Contact],
+            ModelArg::Ratio => vec![Network::Ratio],
+            ModelArg::All => vec![
+                Network::Traj,
+                Network::Hand,
+                Network::Contact,
+                Network::Ratio,
+            ],
+        }
+    }
+
+    /// Whether the network can be trained without mass conditioning (`--no-mass`).
+    fn has_mass_switch(self) -> bool {
+        matches!(self, Network::Traj)
+    }
+
+    /// The defaults of the network's run, sized so that all four train in about two hours on
+    /// the two cores of the reference machine (BENCHMARKS.md has the measured step times).
+    fn defaults(self) -> Defaults {
+        match self {
+            Network::Traj => Defaults {
+                steps: 4000,
+                batch_size: 32,
+                learning_rate: 5e-4,
+            },
+            Network::Hand => Defaults {
+                steps: 2500,
+                batch_size: 32,
+                learning_rate: 5e-4,
+            },
+            Network::Contact => Defaults {
+                steps: 1500,
+                batch_size: 8,
+                learning_rate: 1e-3,
+            },
+            Network::Ratio => Defaults {
+                steps: 3000,
+                batch_size: 32,
+                learning_rate: 5e-4,
+            },
+        }
+    }
+}
+
+struct Defaults {
+    steps: usize,
+    batch_size: usize,
+    learning_rate: f64,
+}
+
+pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
+    let networks = Network::of(args.model);
+    if (args.steps.is_some() || args.batch.is_some() || args.lr.is_some()) && networks.len() > 1 {
+        bail!(
+            "--steps, --batch and --lr apply to one network; train them one at a time to set them"
+        );
+    }
+    if args.no_mass && networks.iter().any(|n| !n.has_mass_switch()) {
+        bail!("--no-mass applies to the diffusion models (traj, hand) only");
+    }
+    let device = match args.device {
+        DeviceArg::Flex => Device::flex(),
+        #[cfg(feature = "ndarray")]
+        DeviceArg::Ndarray => burn::tensor::Device::ndarray(),
+    }
+    .autodiff();
+    let clips = load_clips(&args.data, |split| split == Split::Train, "training")?;
+    let mut summaries = Vec::new();
+    for network in networks {
+        let settings = settings(args, network);
+        let summary = match network {
+            Network::Traj => {
+                let config = TrajDiffConfig::new(Default::default())
+                    .with_seed(args.seed)
+                    .with_mass_conditioned(!args.no_mass);
+                let task = TrajTraining::new(config, TrajLossWeights::new(), clips.clone())?;
+                run_task(&task, &settings, args, &device)?
+            }
+            Network::Hand => {
+                let architecture = match args.hand_arch {
+                    HandArchArg::Conv2d => HandArchitecture::CONV2D,
+                    HandArchArg::Temporal1d => HandArchitecture::TEMPORAL1D,
+                };
+                let config = HandDiffConfig::new(HandDataStats::IDENTITY, TrajDataStats::IDENTITY)
+                    .with_architecture(architecture)
+                    .with_seed(args.seed);
+                let task = HandTraining::new(config, HandLossWeights::new(), clips.clone())?;
+                run_task(&task, &settings, args, &device)?
+            }
+            Network::Contact => {
+                let config = ConNetConfig::new(0, ContactDataStats::IDENTITY).with_seed(args.seed);
+                let task = ContactTraining::new(config, clips.clone())?;
+                run_task(&task, &settings, args, &device)?
+            }
+            Network::Ratio => {
+                let config = RatioNetConfig::new().with_seed(args.seed);
+                let task = RatioTraining::new(config, &clips)?;
+                run_task(&task, &settings, args, &device)?
+            }
+        };
+        summaries.push(summary);
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&summaries)?);
+    } else {
+        for summary in &summaries {
+            let state = if summary.finished {
+                "finished"
+            } else {
+                "stopped (run the same command again to resume)"
+            };
+            let losses: Vec<String> = summary
+                .last_losses
+                .iter()
+                .map(|(name, value)| format!("{name} {value:.4}"))
+                .collect();
+            println!(
+                "{}: {}/{} steps in {:.0} s, {state}; last: {}",
+                summary.model,
+                summary.steps_done,
+                summary.steps,
+                summary.seconds,
+                losses.join(", ")
+            );
+        }
+    }
+    Ok(())
+}
+
+fn settings(args: &TrainArgs, network: Network) -> RunSettings {
+    let defaults = network.defaults();
+    let mut settings = RunSettings::new(
+        args.steps.unwrap_or(defaults.steps),
+        args.batch.unwrap_or(defaults.batch_size),
+        args.seed,
+    );
+    settings.learning_rate.peak = args.lr.unwrap_or(defaults.learning_rate);
+    settings.checkpoint_every_s = args.checkpoint_min * 60.0;
+    settings.stop_after_s = args.budget_min.map(|m| m * 60.0);
+    settings
+}
+
+fn run_task<T: Trainable>(
+    task: &T,
+    settings: &RunSettings,
+    args: &TrainArgs,
+    device: &Device,
+) -> anyhow::Result<RunSummary> {
+    let name = if args.no_mass {
+        format!("{}_no_mass", task.name())
+    } else {
+        task.name().to_owned()
+    };
+    let out = &args.out.join(name);
+    let bar = ProgressBar::new(settings.steps as u64);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{prefix} {elapsed_precise} [{bar:30}] {pos}/{len} steps, ETA {eta} {msg}",
+        )
+        .context("progress bar template")?
+        .progress_chars("=> "),
+    );
+    bar.set_prefix(task.name());
+    // Without a terminal (nohup, CI) the bar is hidden; a line per minute goes to the log.
+    let plain = !std::io::stderr().is_terminal();
+    let mut last_line = f64::NEG_INFINITY;
+    let mut smoothed: Option<f64> = None;
+    let mut on_step = |report: &StepReport| {
+        let loss = report.losses.first().copied().unwrap_or(f64::NAN);
+        let mean = smoothed.map_or(loss, |s| 0.98 * s + 0.02 * loss);
+        smoothed = Some(mean);
+        let message = format!("loss {mean:.4} lr {:.1e}", report.learning_rate);
+        if plain && (report.seconds - last_line >= 60.0 || report.done == report.steps) {
+            last_line = report.seconds;
+            eprintln!(
+                "{} step {}/{} {:.0} s {message}",
+                task.name(),
+                report.done,
+                report.steps,
+                report.seconds
+            );
+        }
+        bar.set_position(report.done as u64);
+        bar.set_message(message);
+    };
+    let summary = train(task, settings, out, args.restart, device, &mut on_step)
+        .with_context(|| format!("training {} into {}", task.name(), out.display()))?;
+    bar.finish_and_clear();
+    let log = LossLog::read(&out.join("losses.csv"))?;
+    plot_losses(&log, task.name(), &out.join("losses.png"))?;
+    Ok(summary)
+}

@@ -1,0 +1,58 @@
+//! [`Trainable`]: what the training loop ([`crate::training`]) needs from each network, so that
+//! one loop with one checkpoint format, one data order and one log trains all four.
+//!
+//! A `Trainable` owns its prepared training examples and its config; the loop owns the
+//! optimiser, the step counter, the data order and the files. Every random draw of a step comes
+//! from the [`NoiseSource`] the loop hands in (seeded from the run's seed and the step index),
+//! so a run resumed from a checkpoint repeats the uninterrupted run's losses exactly.
+
+use burn::module::Module;
+use burn::optim::ModuleOptimizer;
+use burn::tensor::Device;
+
+use super::NetError;
+use crate::diffusion::NoiseSource;
+
+/// One network's training: its examples, how to build the model, and one optimiser step.
+pub trait Trainable {
+    /// The network (built on an autodiff device while training).
+    type Model: Module;
+
+    /// Short name, used for the output folder and in messages (`"traj"`, `"hand"` …).
+    fn name(&self) -> &'static str;
+
+    /// Labels of the numbers [`Trainable::step`] returns, in order; the first is the objective
+    /// that is minimised, the others are its parts for the log.
+    fn loss_names(&self) -> &'static [&'static str];
+
+    /// How many training examples there are; batches are lists of indices below this.
+    fn examples(&self) -> usize;
+
+    /// Everything that defines the model besides its weights, as JSON: written beside the
+    /// weights, and compared when a run resumes so a checkpoint never continues another model.
+    ///
+    /// # Errors
+    ///
+    /// [`NetError::Config`] when the config cannot be serialised.
+    fn config_json(&self) -> Result<String, NetError>;
+
+    /// The model with its seeded initial weights, on `device`.
+    fn init(&self, device: &Device) -> Self::Model;
+
+    /// One optimiser step at `learning_rate` on the examples `batch`, with every random draw
+    /// (diffusion steps, noise) taken from `noise`; returns the updated model and the losses
+    /// before the step, labelled by [`Trainable::loss_names`].
+    ///
+    /// # Errors
+    ///
+    /// Whatever the network's batching or loss refuses, as a [`NetError`].
+    fn step(
+        &self,
+        model: Self::Model,
+        optimizer: &mut ModuleOptimizer,
+        batch: &[usize],
+        noise: &mut NoiseSource,
+        learning_rate: f64,
+        device: &Device,
+    ) -> Result<(Self::Model, Vec<f64>), NetError>;
+}

@@ -1,0 +1,135 @@
+//! Loading a trained network: its config from JSON and its weights from a Burn record, with
+//! every way a file can be wrong turned into a [`NetError`] that names the network; and
+//! packing weights at half precision for shipping.
+//!
+//! # Why the shipped weights are f16
+//!
+//! The four networks hold about 8 M parameters, 31 MB as f32, over the size a repository
+//! should carry. Stored as IEEE half precision (11-bit significand, a relative rounding error
+//! of at most 2⁻¹¹ ≈ 4.9·10⁻⁴ per weight) they take half that, and the networks still compute
+//! in f32: loading casts every tensor to the dtype of the model it is loaded into. Training
+//! checkpoints stay f32, so a resumed run is still bit-exact.
+
+use burn::module::{Module, ModuleMapper, Param};
+use burn::store::ModuleRecord;
+use burn::tensor::{Bytes, FloatDType, Tensor};
+use serde::de::DeserializeOwned;
+
+use super::NetError;
+
+/// Parses the `config.json` of the network `model`.
+///
+/// # Errors
+///
+/// [`NetError::Config`] when the JSON is malformed or lacks a field.
+pub fn parse_config<C: DeserializeOwned>(json: &[u8], model: &'static str) -> Result<C, NetError> {
+    serde_json::from_slice(json).map_err(|error| NetError::Config {
+        reason: format!("{model}: {error}"),
+    })
+}
+
+/// `skeleton` (built from the config) with its parameters replaced by the record `weights`.
+///
+/// Burn checks every tensor's presence and shape, so weights of another config are refused
+/// rather than half-loaded.
+///
+/// # Errors
+///
+/// [`NetError::Weights`] when the bytes are not a record, or a tensor is missing, unused or
+/// of another shape.
+pub fn load_weights<M: Module>(
+    skeleton: M,
+    weights: &[u8],
+    model: &'static str,
+) -> Result<M, NetError> {
+    let fail = |error: burn::store::RecordError| NetError::Weights {
+        model,
+        reason: format!("{error}"),
+    };
+    let record = ModuleRecord::from_bytes(Bytes::from_bytes_vec(weights.to_vec()))
+        .map_err(fail)?
+        .cast_to_module_dtype();
+    skeleton.try_load_record(record).map_err(fail)
+}
+
+/// The Burn record of `model` with every float parameter stored as f16 (see the module docs).
+///
+/// # Errors
+///
+/// [`NetError::Weights`] when the record cannot be encoded.
+pub fn half_precision_weights<M: Module>(
+    model: M,
+    name: &'static str,
+) -> Result<Vec<u8>, NetError> {
+    struct Half;
+    impl ModuleMapper for Half {
+        fn map_float<const D: usize>(&mut self, param: Param<Tensor<D>>) -> Param<Tensor<D>> {
+            param.map(|tensor| tensor.cast(FloatDType::F16))
+        }
+    }
+    let bytes = model
+        .map(&mut Half)
+        .into_record()
+        .into_bytes()
+        .map_err(|error| NetError::Weights {
+            model: name,
+            reason: format!("{error}"),
+        })?;
+    Ok(bytes.to_vec())
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
+mod tests {
+    use burn::tensor::Device;
+
+    use super::*;
+    use crate::nets::{TrajDataStats, TrajDiffConfig};
+
+    #[test]
+    fn wrong_shapes_and_corrupt_bytes_are_named_errors() {
+        let device = Device::flex();
+        let small = TrajDiffConfig::new(TrajDataStats::IDENTITY).with_base_channels(8);
+        let bytes = small
+            .init(&device)
+            .into_record()
+            .into_bytes()
+            .unwrap()
+            .to_vec();
+        assert!(load_weights(small.init(&device), &bytes, "traj").is_ok());
+
+        let wider = small.clone().with_base_channels(16);
+        let error = load_weights(wider.init(&device), &bytes, "traj").unwrap_err();
+        assert!(
+            matches!(error, NetError::Weights { model: "traj", .. }),
+            "{error}"
+        );
+        let truncated = &bytes[..bytes.len() / 2];
+        assert!(load_weights(small.init(&device), truncated, "traj").is_err());
+        let garbage = load_weights(small.init(&device), b"not a record", "traj").unwrap_err();
+        assert!(garbage.to_string().contains("traj"), "{garbage}");
+
+        let config: Result<TrajDiffConfig, _> = parse_config(b"{\"base_channels\": 8}", "traj");
+        assert!(matches!(config, Err(NetError::Config { .. })));
+    }
+
+    #[test]
+    fn half_precision_weights_are_half_the_size_and_compute_the_same_to_f16_rounding() {
+        use crate::diffusion::{NoiseSource, condition_tensor, condition_vector};
+        let device = Device::flex();
+        let config = TrajDiffConfig::new(TrajDataStats::IDENTITY).with_base_channels(16);
+        let model = config.init(&device);
+        let full = model.clone().into_record().into_bytes().unwrap().len();
+        let half = half_precision_weights(model.clone(), "traj").unwrap();
+        assert!(half.len() * 10 < full * 6, "{} of {full} bytes", half.len());
+        let loaded = load_weights(config.init(&device), &half, "traj").unwrap();
+        let x: Tensor<3> = NoiseSource::new(2).gaussian([1, 21, 8], &device);
+        let c = condition_tensor(&[condition_vector(1.0, None).unwrap()], &device);
+        let a = model.forward(x.clone(), &[3], c.clone());
+        let b = loaded.forward(x, &[3], c);
+        let scale = a.clone().abs().max().into_scalar::<f32>();
+        let error = (a - b).abs().max().into_scalar::<f32>();
+        assert!(error < 5e-3 * scale, "error {error} at scale {scale}");
+        assert!(error > 0.0, "f16 rounding should be visible");
+    }
+}

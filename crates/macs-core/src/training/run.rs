@@ -1,0 +1,433 @@
+//! [`train`]: the loop itself.
+
+use std::fs;
+use std::path::Path;
+use std::time::Instant;
+
+use burn::module::{Module, ModuleMapper, Param, ParamId};
+use burn::optim::{AdamConfig, ModuleOptimizer};
+use burn::store::ModuleRecord;
+use burn::tensor::{Bytes, Device, Tensor};
+use serde::Serialize;
+
+use super::checkpoint::CheckpointState;
+use super::ema::ExponentialAverage;
+use super::error::io_error;
+use super::loss_log::LossRow;
+use super::{BatchOrder, Checkpoint, LossLog, RunSettings, TrainError};
+use crate::diffusion::NoiseSource;
+use crate::export::{WriteError, write_atomic};
+use crate::nets::{NetError, Trainable};
+use crate::seed::derive_seed;
+
+/// Tag that separates each step's noise draws from the data order.
+const NOISE_STREAM: u64 = 0x5e7;
+
+/// What the loop tells its caller after each step (for a progress bar).
+#[derive(Debug, Clone, Copy)]
+pub struct StepReport<'a> {
+    /// Steps completed, this one included.
+    pub done: usize,
+    /// Steps of the whole run.
+    pub steps: usize,
+    /// This step's losses, labelled by `names`.
+    pub losses: &'a [f64],
+    /// The loss names.
+    pub names: &'a [&'static str],
+    /// The learning rate used.
+    pub learning_rate: f64,
+    /// Training seconds so far, over all calls.
+    pub seconds: f64,
+}
+
+/// How a call to [`train`] ended.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunSummary {
+    /// The network's name.
+    pub model: &'static str,
+    /// Steps completed over all calls.
+    pub steps_done: usize,
+    /// Steps of the whole run.
+    pub steps: usize,
+    /// Whether the run is complete and `weights.bpk` written.
+    pub finished: bool,
+    /// The step this call resumed from, if it resumed.
+    pub resumed_from: Option<usize>,
+    /// Training seconds over all calls.
+    pub seconds: f64,
+    /// The run settings.
+    pub settings: RunSettings,
+    /// The losses of the last step, labelled.
+    pub last_losses: Vec<(String, f64)>,
+}
+
+/// Trains `task` with `settings` into `out_dir` on `device` (an autodiff device), calling
+/// `on_step` after every step; see the [module docs](super) for the files and determinism.
+///
+/// Resumes from `out_dir/checkpoint` when there is one for the same model config and run
+/// settings; `restart` discards it instead. Returns early, with a checkpoint, once
+/// `settings.stop_after_s` has passed or `settings.stop_at_step` is reached; a later call
+/// continues. A run that has finished
+/// returns at once.
+///
+/// # Errors
+///
+/// [`TrainError::BadSettings`] / [`TrainError::NoExamples`] before anything is written;
+/// [`TrainError::Mismatch`] for a checkpoint of another model or run;
+/// [`TrainError::Write`] when `weights.bpk` exists without a checkpoint and `restart` is not
+/// given; [`TrainError::Step`] when a step fails or its loss is not finite (the last
+/// checkpoint stays valid); I/O and record errors otherwise.
+pub fn train<T: Trainable>(
+    task: &T,
+    settings: &RunSettings,
+    out_dir: &Path,
+    restart: bool,
+    device: &Device,
+    on_step: &mut dyn FnMut(&StepReport),
+) -> Result<RunSummary, TrainError> {
+    settings.check()?;
+    if task.examples() == 0 {
+        return Err(TrainError::NoExamples { model: task.name() });
+    }
+    fs::create_dir_all(out_dir).map_err(io_error(out_dir))?;
+    let config_json = task.config_json()?;
+    let checkpoint_dir = Checkpoint::dir(out_dir);
+    if restart && checkpoint_dir.exists() {
+        fs::remove_dir_all(&checkpoint_dir).map_err(io_error(&checkpoint_dir))?;
+    }
+    let log_path = out_dir.join("losses.csv");
+    let weights_path = out_dir.join("weights.bpk");
+    let (mut model, mut optimizer, mut average, start, mut log, seconds_before) =
+        match Checkpoint::load(&checkpoint_dir)? {
+            Some((checkpoint, state)) => {
+                let mismatch = |what| TrainError::Mismatch {
+                    dir: checkpoint_dir.clone(),
+                    what,
+                };
+                if checkpoint.config_json != config_json {
+                    return Err(mismatch("model config"));
+                }
+                if !checkpoint.settings.same_run(settings) {
+                    return Err(mismatch("run settings"));
+                }
+                let (model, optimizer, average) = restore(task, state, settings, device)?;
+                let mut log = LossLog::read(&log_path)?;
+                log.truncate(checkpoint.step);
+                if log.rows().len() != checkpoint.step {
+                    return Err(TrainError::Corrupt {
+                        path: log_path,
+                        reason: format!("it has fewer than {} steps", checkpoint.step),
+                    });
+                }
+                let step = checkpoint.step;
+                (model, optimizer, average, step, log, checkpoint.seconds)
+            }
+            None if !restart && weights_path.exists() => {
+                return Err(WriteError::AlreadyExists { path: weights_path }.into());
+            }
+            None => {
+                let log = LossLog::new(task.loss_names());
+                let model = numbered(task.init(device));
+                let average = settings
+                    .ema_decay
+                    .map(|decay| ExponentialAverage::new(&model, decay));
+                (model, AdamConfig::new().init(), average, 0, log, 0.0)
+            }
+        };
+    write_atomic(&out_dir.join("config.json"), config_json.as_bytes(), true)?;
+
+    let mut order = BatchOrder::new(task.examples(), settings.batch_size, settings.seed);
+    let clock = Instant::now();
+    let mut since_checkpoint = Instant::now();
+    let mut step = start;
+    let seconds = |clock: &Instant| seconds_before + clock.elapsed().as_secs_f64();
+    let save = |step,
+                seconds,
+                model: &T::Model,
+                optimizer: &ModuleOptimizer,
+                average: &Option<ExponentialAverage<T::Model>>,
+                log: &LossLog| {
+        let state = CheckpointState {
+            model: record_bytes(model.clone(), "model checkpoint")?,
+            optimizer: optimizer
+                .into_bytes()
+                .map_err(record_error("optimizer checkpoint"))?
+                .to_vec(),
+            average: average
+                .as_ref()
+                .map(|a| record_bytes(a.model().clone(), "weight-average checkpoint"))
+                .transpose()?,
+        };
+        write_atomic(&log_path, log.to_csv().as_bytes(), true)?;
+        let checkpoint = Checkpoint::new(step, seconds, config_json.clone(), settings.clone());
+        checkpoint.save(&checkpoint_dir, &state)
+    };
+    while step < settings.steps {
+        let out_of_time = settings
+            .stop_after_s
+            .is_some_and(|limit| clock.elapsed().as_secs_f64() >= limit);
+        if out_of_time || settings.stop_at_step.is_some_and(|last| step >= last) {
+            break;
+        }
+        let learning_rate = settings.learning_rate.at(step, settings.steps);
+        let batch = order.batch(step);
+        let mut noise = NoiseSource::new(derive_seed(settings.seed, &[NOISE_STREAM, step as u64]));
+        let (next, losses) = task
+            .step(
+                model,
+                &mut optimizer,
+                &batch,
+                &mut noise,
+                learning_rate,
+                device,
+            )
+            .map_err(|source| TrainError::Step { step, source })?;
+        let objective = losses.first().copied().unwrap_or(f64::NAN);
+        if !objective.is_finite() {
+            let source = NetError::NonFinite {
+                quantity: "the training loss",
+                value: objective,
+            };
+            return Err(TrainError::Step { step, source });
+        }
+        model = next;
+        if let Some(average) = &mut average {
+            average.update(&model, step);
+        }
+        log.push(LossRow {
+            step,
+            learning_rate,
+            seconds: seconds(&clock),
+            losses: losses.clone(),
+        });
+        step += 1;
+        on_step(&StepReport {
+            done: step,
+            steps: settings.steps,
+            losses: &losses,
+            names: task.loss_names(),
+            learning_rate,
+            seconds: seconds(&clock),
+        });
+        if since_checkpoint.elapsed().as_secs_f64() >= settings.checkpoint_every_s {
+            save(step, seconds(&clock), &model, &optimizer, &average, &log)?;
+            since_checkpoint = Instant::now();
+        }
+    }
+    let seconds = seconds(&clock);
+    if step > start || !checkpoint_dir.join("state.json").exists() {
+        save(step, seconds, &model, &optimizer, &average, &log)?;
+    }
+    let finished = step == settings.steps;
+    if finished {
+        let trained = match &average {
+            Some(average) => average.model().clone(),
+            None => model.valid(),
+        };
+        let weights = record_bytes(trained, "weights")?;
+        write_atomic(&weights_path, &weights, true)?;
+    }
+    let last_losses = log.rows().last().map_or_else(Vec::new, |row| {
+        let names = log.names().iter().cloned();
+        names.zip(row.losses.iter().copied()).collect()
+    });
+    let summary = RunSummary {
+        model: task.name(),
+        steps_done: step,
+        steps: settings.steps,
+        finished,
+        resumed_from: (start > 0).then_some(start),
+        seconds,
+        settings: settings.clone(),
+        last_losses,
+    };
+    let json = serde_json::to_vec_pretty(&summary).map_err(|error| TrainError::Corrupt {
+        path: out_dir.join("run.json"),
+        reason: error.to_string(),
+    })?;
+    write_atomic(&out_dir.join("run.json"), &json, true)?;
+    Ok(summary)
+}
+
+/// What a run resumes with: the model, the optimiser and the weight average.
+type Restored<M> = (M, ModuleOptimizer, Option<ExponentialAverage<M>>);
+
+/// The model, optimiser and weight average of a checkpoint, on `device`.
+fn restore<T: Trainable>(
+    task: &T,
+    state: CheckpointState,
+    settings: &RunSettings,
+    device: &Device,
+) -> Result<Restored<T::Model>, TrainError> {
+    let load = |skeleton: T::Model, bytes: Vec<u8>, what| {
+        let record =
+            ModuleRecord::from_bytes(Bytes::from_bytes_vec(bytes)).map_err(record_error(what))?;
+        skeleton.try_load_record(record).map_err(record_error(what))
+    };
+    let model = load(task.init(device), state.model, "model checkpoint")?;
+    let optimizer = AdamConfig::new()
+        .init()
+        .from_bytes(Bytes::from_bytes_vec(state.optimizer))
+        .map_err(record_error("optimizer checkpoint"))?;
+    let average = match (settings.ema_decay, state.average) {
+        (Some(decay), Some(bytes)) => {
+            let averaged = load(model.valid(), bytes, "weight-average checkpoint")?;
+            Some(ExponentialAverage::resume(averaged, decay))
+        }
+        _ => None,
+    };
+    Ok((model, optimizer, average))
+}
+
+/// `model` with its parameters numbered 0, 1, 2 … in module order.
+///
+/// Burn gives every new parameter a random id, and its records store the ids (so optimiser
+/// state, keyed by id, survives a reload). Fixed ids make the checkpoints and the final
+/// `weights.bpk` the same bytes for the same seed, as everything else in MACS is.
+fn numbered<M: Module>(model: M) -> M {
+    struct Numbering(u64);
+    impl ModuleMapper for Numbering {
+        fn map_float<const D: usize>(&mut self, mut param: Param<Tensor<D>>) -> Param<Tensor<D>> {
+            param.id = ParamId::from(self.0);
+            self.0 += 1;
+            param
+        }
+    }
+    model.map(&mut Numbering(0))
+}
+
+/// The Burn record of `model` as bytes.
+fn record_bytes<M: Module>(model: M, what: &'static str) -> Result<Vec<u8>, TrainError> {
+    let bytes = model
+        .into_record()
+        .into_bytes()
+        .map_err(record_error(what))?;
+    Ok(bytes.to_vec())
+}
+
+fn record_error<E: std::fmt::Debug>(what: &'static str) -> impl Fn(E) -> TrainError {
+    move |error| TrainError::Record {
+        what,
+        reason: format!("{error:?}"),
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
+mod tests {
+    use super::*;
+    use crate::nets::test_support::tiny_clips;
+    use crate::nets::{TrajDataStats, TrajDiffConfig, TrajLossWeights, TrajTraining};
+
+    fn task(seed: u64) -> TrajTraining {
+        let config = TrajDiffConfig::new(TrajDataStats::IDENTITY)
+            .with_base_channels(8)
+            .with_diffusion_steps(20)
+            .with_seed(seed);
+        TrajTraining::new(config, TrajLossWeights::new(), tiny_clips(5, 12)).unwrap()
+    }
+
+    fn settings() -> RunSettings {
+        let mut settings = RunSettings::new(6, 2, 11);
+        settings.learning_rate.warmup_steps = 2;
+        settings
+    }
+
+    fn losses(dir: &Path) -> Vec<Vec<f64>> {
+        let log = LossLog::read(&dir.join("losses.csv")).unwrap();
+        log.rows().iter().map(|row| row.losses.clone()).collect()
+    }
+
+    #[test]
+    fn a_resumed_run_repeats_the_uninterrupted_one_bit_for_bit() {
+        let device = Device::flex().autodiff();
+        let root = tempfile::tempdir().unwrap();
+        let (straight, resumed) = (root.path().join("a"), root.path().join("b"));
+        let mut reports = 0;
+        let whole = train(
+            &task(0),
+            &settings(),
+            &straight,
+            false,
+            &device,
+            &mut |_| reports += 1,
+        )
+        .unwrap();
+        assert!(whole.finished && whole.resumed_from.is_none());
+        assert_eq!(reports, 6);
+
+        let first = RunSettings {
+            stop_at_step: Some(3),
+            ..settings()
+        };
+        let part = train(&task(0), &first, &resumed, false, &device, &mut |_| {}).unwrap();
+        assert_eq!((part.steps_done, part.finished), (3, false));
+        assert!(!resumed.join("weights.bpk").exists());
+        let rest = train(&task(0), &settings(), &resumed, false, &device, &mut |_| {}).unwrap();
+        assert_eq!((rest.resumed_from, rest.finished), (Some(3), true));
+
+        let curve = losses(&straight);
+        assert_eq!(curve.len(), 6);
+        assert_eq!(losses(&resumed), curve);
+        let weights = |dir: &Path| fs::read(dir.join("weights.bpk")).unwrap();
+        assert_eq!(weights(&resumed), weights(&straight));
+        assert!(curve[0][0] > 0.0 && curve.iter().all(|row| row.len() == 7));
+
+        // A finished run returns at once; another model or run is refused, not continued.
+        let again = train(
+            &task(0),
+            &settings(),
+            &straight,
+            false,
+            &device,
+            &mut |_| panic!("no step expected"),
+        )
+        .unwrap();
+        assert_eq!(again.steps_done, 6);
+        let other_model = train(
+            &task(1),
+            &settings(),
+            &straight,
+            false,
+            &device,
+            &mut |_| {},
+        );
+        assert!(matches!(
+            other_model,
+            Err(TrainError::Mismatch {
+                what: "model config",
+                ..
+            })
+        ));
+        let other_run = RunSettings {
+            seed: 12,
+            ..settings()
+        };
+        let refused = train(&task(0), &other_run, &straight, false, &device, &mut |_| {});
+        assert!(matches!(
+            refused,
+            Err(TrainError::Mismatch {
+                what: "run settings",
+                ..
+            })
+        ));
+    }
+
+    #[test]
+    fn weights_without_a_checkpoint_are_not_overwritten_unless_restarting() {
+        let device = Device::flex().autodiff();
+        let dir = tempfile::tempdir().unwrap();
+        fs::write(dir.path().join("weights.bpk"), b"earlier").unwrap();
+        let short = RunSettings::new(1, 2, 0);
+        let refused = train(&task(0), &short, dir.path(), false, &device, &mut |_| {});
+        assert!(matches!(refused, Err(TrainError::Write(_))));
+        train(&task(0), &short, dir.path(), true, &device, &mut |_| {}).unwrap();
+        assert_ne!(
+            fs::read(dir.path().join("weights.bpk")).unwrap(),
+            b"earlier"
+        );
+        let bad = RunSettings::new(0, 2, 0);
+        let error = train(&task(0), &bad, dir.path(), false, &device, &mut |_| {});
+        assert!(matches!(error, Err(TrainError::BadSettings { .. })));
+    }
+}

@@ -1,0 +1,79 @@
+//! [`RunSettings`]: what defines a training run besides the model, and the limits of one call.
+
+use serde::{Deserialize, Serialize};
+
+use super::{LearningRate, TrainError};
+
+/// How to train: steps, batch, seed, learning rate, and how often to checkpoint.
+///
+/// `steps`, `batch_size`, `seed`, `learning_rate` and `ema_decay` define the run (a checkpoint only resumes
+/// under the same values); `checkpoint_every_s`, `stop_after_s` and `stop_at_step` only say how this call
+/// spends its time.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunSettings {
+    /// Optimiser steps of the whole run.
+    pub steps: usize,
+    /// Examples per step.
+    pub batch_size: usize,
+    /// Seed of the data order and of every step's noise (the model's initial weights have
+    /// their own seed, in its config).
+    pub seed: u64,
+    /// The learning-rate schedule.
+    pub learning_rate: LearningRate,
+    /// Decay of the exponential moving average of the weights that `weights.bpk` holds
+    /// (`None`: the last step's weights).
+    pub ema_decay: Option<f64>,
+    /// Seconds between checkpoints (one is also written at the end and when stopping early).
+    pub checkpoint_every_s: f64,
+    /// Stop this call (with a checkpoint) after this many seconds; resume later.
+    pub stop_after_s: Option<f64>,
+    /// Stop this call (with a checkpoint) once this many steps of the run are done.
+    pub stop_at_step: Option<usize>,
+}
+
+impl RunSettings {
+    /// `steps` steps of `batch_size` with the default rate, an average of the weights over
+    /// the last ~1000 steps, checkpoints every 2 minutes.
+    pub fn new(steps: usize, batch_size: usize, seed: u64) -> Self {
+        Self {
+            steps,
+            batch_size,
+            seed,
+            learning_rate: LearningRate::default(),
+            ema_decay: Some(0.999),
+            checkpoint_every_s: 120.0,
+            stop_after_s: None,
+            stop_at_step: None,
+        }
+    }
+
+    /// Whether `other` describes the same run (everything but the per-call limits).
+    pub fn same_run(&self, other: &RunSettings) -> bool {
+        (self.steps, self.batch_size, self.seed) == (other.steps, other.batch_size, other.seed)
+            && self.learning_rate == other.learning_rate
+            && self.ema_decay == other.ema_decay
+    }
+
+    /// Refuses settings that cannot describe a run.
+    pub(crate) fn check(&self) -> Result<(), TrainError> {
+        let rate = &self.learning_rate;
+        let reason = if self.steps == 0 {
+            "steps must be at least 1"
+        } else if self.batch_size == 0 {
+            "the batch size must be at least 1"
+        } else if !(rate.peak.is_finite() && rate.peak > 0.0) {
+            "the learning rate must be positive and finite"
+        } else if !(0.0..=1.0).contains(&rate.floor_fraction) {
+            "the learning-rate floor must be a fraction in [0, 1]"
+        } else if self.ema_decay.is_some_and(|d| !(0.0..1.0).contains(&d)) {
+            "the weight-average decay must be in [0, 1)"
+        } else if !(self.checkpoint_every_s.is_finite() && self.checkpoint_every_s > 0.0) {
+            "the checkpoint interval must be positive"
+        } else {
+            return Ok(());
+        };
+        Err(TrainError::BadSettings {
+            reason: reason.to_owned(),
+        })
+    }
+}
