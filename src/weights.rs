@@ -7,8 +7,8 @@
 
 use macs_core::burn::tensor::Device;
 use macs_core::nets::{
-    ConNet, ConNetConfig, NetError, RatioNet, RatioNetConfig, TrajGenerator, load_weights,
-    parse_config,
+    ConNet, ConNetConfig, HandDiff, HandDiffConfig, NetError, RatioNet, RatioNetConfig,
+    TrajGenerator, load_weights, parse_config,
 };
 
 /// The shipped TrajDiff: object trajectories from mass and action.
@@ -68,6 +68,23 @@ pub fn contact_net(device: &Device) -> Result<(ConNetConfig, ConNet), NetError> 
         config.init(device),
         include_bytes!("../assets/weights/contact/weights.bpk"),
         "contact",
+    )?;
+    Ok((config, net))
+}
+
+/// The shipped HandDiff and its config (architecture, normalisation, diffusion steps): the
+/// noise predictor of both hands' keypoints given the object trajectory, mass and action.
+///
+/// # Errors
+///
+/// [`NetError`] if the embedded files do not load.
+pub fn hand_diff(device: &Device) -> Result<(HandDiffConfig, HandDiff), NetError> {
+    let config: HandDiffConfig =
+        parse_config(include_bytes!("../assets/weights/hand/config.json"), "hand")?;
+    let net = load_weights(
+        config.init(device),
+        include_bytes!("../assets/weights/hand/weights.bpk"),
+        "hand",
     )?;
     Ok((config, net))
 }

@@ -89,3 +89,22 @@ fn the_shipped_contact_net_gives_probabilities_for_every_vertex_of_both_hands() 
     let values = p.into_data().try_into_vec::<f32>().unwrap();
     assert!(values.iter().all(|p| (0.0..=1.0).contains(p)));
 }
+
+#[test]
+fn the_shipped_hand_model_predicts_noise_for_both_hands() {
+    use macs::core::burn::tensor::Tensor;
+    use macs::core::diffusion::{NoiseSource, condition_tensor, condition_vector};
+    let device = Device::flex();
+    let (config, net) = macs::weights::hand_diff(&device).unwrap();
+    assert_eq!(config.diffusion_steps, 150);
+    let x_t: Tensor<3> = NoiseSource::new(1).gaussian([1, 126, 16], &device);
+    let trajectory = Tensor::<3>::zeros([1, 21, 16], &device);
+    let condition = condition_tensor(
+        &[condition_vector(3.6, Some(Action::Pass)).unwrap()],
+        &device,
+    );
+    let eps = net.forward(x_t, &[100], trajectory, condition);
+    assert_eq!(eps.dims(), [1, 126, 16]);
+    let values = eps.into_data().try_into_vec::<f32>().unwrap();
+    assert!(values.iter().all(|v| v.is_finite()));
+}
