@@ -1,22 +1,9 @@
 //! `macs capture` end to end: a tiny dataset, its statistics and plot, and the refusals.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use std::path::Path;
-use std::process::Command;
+mod common;
 
-/// Runs `macs` with `args` in `dir`; returns (success, stdout, stderr).
-fn macs(dir: &Path, args: &[&str]) -> (bool, String, String) {
-    let output = Command::new(env!("CARGO_BIN_EXE_macs"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .unwrap();
-    (
-        output.status.success(),
-        String::from_utf8_lossy(&output.stdout).into_owned(),
-        String::from_utf8_lossy(&output.stderr).into_owned(),
-    )
-}
+use common::macs;
 
 const TINY: [&str; 8] = [
     "--takes",

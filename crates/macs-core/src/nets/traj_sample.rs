@@ -4,6 +4,7 @@
 use burn::tensor::Tensor;
 use glam::DVec3;
 
+use super::readback::floats;
 use super::{NetError, TRAJ_CHANNELS, TrajDataStats};
 use crate::rotation::{RigidTransform, procrustes};
 
@@ -61,11 +62,7 @@ pub fn traj_from_sample(
         });
     }
     let metres = stats.denormalise(sample); // [batch, 21, frames]
-    let values = metres
-        .try_into_vec_as::<f32>()
-        .map_err(|error| NetError::TensorData {
-            reason: format!("{error:?}"),
-        })?;
+    let values = floats(metres)?;
     if let Some(&bad) = values.iter().find(|v| !v.is_finite()) {
         return Err(NetError::NonFinite {
             quantity: "sampled trajectory",
