@@ -2,8 +2,20 @@
 //!
 //! This is the facade a game or tool depends on. It re-exports the model crate
 //! ([`core`]: rotations, the articulated hand, object geometry and queries) and the fitting
-//! crate ([`fit`]). The synthesis pipeline (TrajDiff → HandDiff → ConNet → fit) will be the one
-//! orchestration type here.
+//! crate ([`fit`]), and chains them: [`Pipeline`] runs the cascade TrajDiff (or RatioNet on a
+//! drawn path) → HandDiff → ConNet → fit for a [`Request`] and returns a [`Motion`];
+//! [`export`] writes it for other tools; [`weights`] holds the trained networks it ships with.
+//!
+//! ```no_run
+//! use macs::core::action::Action;
+//! use macs::{Pipeline, Request};
+//!
+//! let pipeline = Pipeline::load_default()?;
+//! let motion = pipeline.synthesize(&Request::new(2.0, Action::Lift))?;
+//! let now = motion.sample_at(0.5); // the hands and object half a second in
+//! println!("{} frames, right wrist at {:?}", motion.frame_count(), now.hands[1].translation);
+//! # Ok::<(), macs::PipelineError>(())
+//! ```
 //!
 //! # Example
 //!
@@ -29,7 +41,19 @@
 //! ```
 #![warn(missing_docs)]
 
+mod error;
+pub mod export;
+mod motion;
+mod pipeline;
+mod request;
+#[cfg(test)]
+mod test_support;
 pub mod weights;
+
+pub use error::PipelineError;
+pub use motion::{Motion, MotionSample};
+pub use pipeline::{FPS, Pipeline, TRUSTED_MASS_KG};
+pub use request::{ObjectShape, Request, SamplerChoice};
 
 pub use macs_core as core;
 pub use macs_fit as fit;

@@ -7,8 +7,8 @@
 
 use macs_core::burn::tensor::Device;
 use macs_core::nets::{
-    ConNet, ConNetConfig, HandDiff, HandDiffConfig, NetError, RatioNet, RatioNetConfig,
-    TrajGenerator, load_weights, parse_config,
+    ContactPredictor, HandGenerator, NetError, RatioNet, RatioNetConfig, TrajGenerator,
+    load_weights, parse_config,
 };
 
 /// The shipped TrajDiff: object trajectories from mass and action.
@@ -53,38 +53,30 @@ pub fn ratio_net(device: &Device) -> Result<RatioNet, NetError> {
     )
 }
 
-/// The shipped ConNet and its config (input normalisation, vertex count): per-vertex contact
-/// probabilities of both hands.
+/// The shipped ConNet: per-vertex contact probabilities of both hands from their keypoints
+/// along the object's poses.
 ///
 /// # Errors
 ///
 /// [`NetError`] if the embedded files do not load.
-pub fn contact_net(device: &Device) -> Result<(ConNetConfig, ConNet), NetError> {
-    let config: ConNetConfig = parse_config(
+pub fn contact_predictor(device: &Device) -> Result<ContactPredictor, NetError> {
+    ContactPredictor::load(
         include_bytes!("../assets/weights/contact/config.json"),
-        "contact",
-    )?;
-    let net = load_weights(
-        config.init(device),
         include_bytes!("../assets/weights/contact/weights.bpk"),
-        "contact",
-    )?;
-    Ok((config, net))
+        device,
+    )
 }
 
-/// The shipped HandDiff and its config (architecture, normalisation, diffusion steps): the
-/// noise predictor of both hands' keypoints given the object trajectory, mass and action.
+/// The shipped HandDiff: both hands' keypoints along an object trajectory, for a mass and
+/// action.
 ///
 /// # Errors
 ///
 /// [`NetError`] if the embedded files do not load.
-pub fn hand_diff(device: &Device) -> Result<(HandDiffConfig, HandDiff), NetError> {
-    let config: HandDiffConfig =
-        parse_config(include_bytes!("../assets/weights/hand/config.json"), "hand")?;
-    let net = load_weights(
-        config.init(device),
+pub fn hand_generator(device: &Device) -> Result<HandGenerator, NetError> {
+    HandGenerator::load(
+        include_bytes!("../assets/weights/hand/config.json"),
         include_bytes!("../assets/weights/hand/weights.bpk"),
-        "hand",
-    )?;
-    Ok((config, net))
+        device,
+    )
 }

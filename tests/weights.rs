@@ -71,40 +71,44 @@ fn the_shipped_ratio_net_moves_a_heavy_object_off_slower() {
 }
 
 #[test]
-fn the_shipped_contact_net_gives_probabilities_for_every_vertex_of_both_hands() {
-    use macs::core::burn::tensor::Tensor;
-    use macs::core::diffusion::{condition_tensor, condition_vector};
+fn the_shipped_hand_and_contact_models_give_keypoints_and_probabilities_for_both_hands() {
+    use macs::core::glam::DVec3;
+    use macs::core::rotation::RigidTransform;
     let device = Device::flex();
-    let (config, net) = macs::weights::contact_net(&device).unwrap();
-    let v = config.vertex_count;
+    let hands = macs::weights::hand_generator(&device).unwrap();
+    assert_eq!(hands.config().diffusion_steps, 150);
+    let contacts = macs::weights::contact_predictor(&device).unwrap();
+    let v = contacts.config().vertex_count;
     assert!(v > 500, "{v} vertices per hand");
-    let keypoints = Tensor::<3>::zeros([1, 126, 12], &device);
-    let trajectory = Tensor::<3>::zeros([1, 21, 12], &device);
-    let condition = condition_tensor(
-        &[condition_vector(2.0, Some(Action::Lift)).unwrap()],
-        &device,
-    );
-    let p = net.probabilities(keypoints, trajectory, condition);
-    assert_eq!(p.dims(), [1, 2 * v, 12]);
-    let values = p.into_data().try_into_vec::<f32>().unwrap();
-    assert!(values.iter().all(|p| (0.0..=1.0).contains(p)));
-}
-
-#[test]
-fn the_shipped_hand_model_predicts_noise_for_both_hands() {
-    use macs::core::burn::tensor::Tensor;
-    use macs::core::diffusion::{NoiseSource, condition_tensor, condition_vector};
-    let device = Device::flex();
-    let (config, net) = macs::weights::hand_diff(&device).unwrap();
-    assert_eq!(config.diffusion_steps, 150);
-    let x_t: Tensor<3> = NoiseSource::new(1).gaussian([1, 126, 16], &device);
-    let trajectory = Tensor::<3>::zeros([1, 21, 16], &device);
-    let condition = condition_tensor(
-        &[condition_vector(3.6, Some(Action::Pass)).unwrap()],
-        &device,
-    );
-    let eps = net.forward(x_t, &[100], trajectory, condition);
-    assert_eq!(eps.dims(), [1, 126, 16]);
-    let values = eps.into_data().try_into_vec::<f32>().unwrap();
-    assert!(values.iter().all(|v| v.is_finite()));
+    let centre = DVec3::new(0.0, 1.1, -0.35);
+    let track = vec![RigidTransform::new(Default::default(), centre); 16];
+    let request = MotionRequest {
+        mass_kg: 3.6,
+        action: Some(Action::Hold),
+    };
+    let ddim = Sampler::Ddim(DdimOptions {
+        sampling_steps: 5,
+        ..DdimOptions::default()
+    });
+    let keypoints = hands
+        .sample(&[&track], &[request], 1, &ddim, &device)
+        .unwrap()
+        .remove(0);
+    assert_eq!(keypoints.len(), 16);
+    // Both hands are within arm's reach of the object they hold.
+    for frame in &keypoints {
+        for hand in frame {
+            let distance = (hand[0] - centre).length();
+            assert!(distance < 0.5, "wrist {distance} m from the object");
+        }
+    }
+    let p = contacts
+        .predict(&[&track], &[&keypoints], &[request], &device)
+        .unwrap()
+        .remove(0);
+    assert_eq!(p.len(), 16);
+    for frame in &p {
+        assert_eq!((frame[0].len(), frame[1].len()), (v, v));
+        assert!(frame.iter().flatten().all(|p| (0.0..=1.0).contains(p)));
+    }
 }

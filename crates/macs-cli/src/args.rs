@@ -16,6 +16,9 @@ pub struct Args {
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Synthesize two hands manipulating an object of a given mass (the shipped weights; no
+    /// files needed), or time a drawn path for that mass, and write JSON or NPZ.
+    Generate(GenerateArgs),
     /// Pose the procedural hand model and write it as a mesh (OBJ), to inspect it in any 3-D tool.
     Hand(HandArgs),
     /// Generate the synthetic, physics-grounded training capture (NPZ clips and a manifest), or
@@ -27,6 +30,66 @@ pub enum Command {
     Eval(EvalArgs),
     /// Re-encode trained weights at half precision for shipping (checked against their configs).
     Pack(PackArgs),
+}
+
+/// Flags of `macs generate`.
+#[derive(Debug, clap::Args)]
+#[command(after_help = "Examples:\n  \
+    macs generate --mass 2 --action lift --out lift.json\n  \
+    macs generate --mass 0.2 --action move --trajectory path.csv --out move.npz\n  \
+    macs generate --mass 5 --action pass --count 1000 --shard 3/8 --out data/ --format npz")]
+pub struct GenerateArgs {
+    /// Object mass in kilograms (trained on 0.175–4.9; outside 0.05–10 a warning).
+    #[arg(long)]
+    pub mass: f64,
+    /// throw, pass, lift, move, circle or hold.
+    #[arg(long)]
+    pub action: macs::core::action::Action,
+    /// Seed of every random draw; clip i of a --count batch uses SEED + i.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// sphere (the default, 0.1 m), box, cone, cylinder, or the path of an OBJ/glTF mesh in
+    /// metres.
+    #[arg(long, default_value = "sphere")]
+    pub object: String,
+    /// A drawn path for the object: CSV with one `x,y,z` per line (metres; `#` comments), or
+    /// a JSON array of [x, y, z]. RatioNet gives it the timing of the mass.
+    #[arg(long)]
+    pub trajectory: Option<PathBuf>,
+    /// fast (strided DDIM, interactive) or ddpm (all steps, the paper's).
+    #[arg(long, value_enum, default_value_t = SamplerArg::Fast)]
+    pub sampler: SamplerArg,
+    /// Output file (.json or .npz); with --count, a directory for clip_NNNNNN files.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// How many clips (seeds SEED … SEED + COUNT − 1), for bulk data.
+    #[arg(long, default_value_t = 1)]
+    pub count: usize,
+    /// Only the clips i with i mod N = I, as `I/N`: one shard of a --count batch, for a
+    /// Slurm array or a Kubernetes indexed Job (docs/bulk.md).
+    #[arg(long)]
+    pub shard: Option<String>,
+    /// File format of a --count batch (a single --out file takes its extension's).
+    #[arg(long, value_enum)]
+    pub format: Option<FormatArg>,
+    /// Replace existing output files.
+    #[arg(long)]
+    pub force: bool,
+    /// Leave clips whose file already exists alone (a restarted batch job resumes).
+    #[arg(long, conflicts_with = "force")]
+    pub skip_existing: bool,
+    /// Print a JSON summary instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// An export format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum FormatArg {
+    /// `docs/formats.md`'s JSON.
+    Json,
+    /// The same arrays as NPZ, for numpy.
+    Npz,
 }
 
 /// Flags of `macs pack`.
@@ -71,8 +134,9 @@ pub struct EvalArgs {
 pub enum SamplerArg {
     /// Ancestral sampling over every step (the paper's).
     Ddpm,
-    /// DDIM with 30 steps (fast).
-    Ddim,
+    /// Strided DDIM with 30 steps (also accepted as `ddim`).
+    #[value(alias = "ddim")]
+    Fast,
 }
 
 /// Flags of `macs train`.
@@ -119,9 +183,22 @@ pub struct TrainArgs {
     /// 2.3× faster per step here), or the paper's 2D UNet over frames × keypoints.
     #[arg(long, value_enum, default_value_t = HandArchArg::Temporal1d)]
     pub hand_arch: HandArchArg,
+    /// What the diffusion models (traj, hand) output: the noise (the paper's) or the clean
+    /// sample (smoother motion for the same training; see docs/architecture.md).
+    #[arg(long, value_enum, default_value_t = PredictArg::Noise)]
+    pub predict: PredictArg,
     /// Print a JSON summary instead of text.
     #[arg(long)]
     pub json: bool,
+}
+
+/// What a diffusion network is trained to output.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum PredictArg {
+    /// The noise ε (paper Eq. 6).
+    Noise,
+    /// The clean sample x₀.
+    Sample,
 }
 
 /// A network on the command line.

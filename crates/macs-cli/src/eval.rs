@@ -54,7 +54,7 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     let truth = load_clips(&args.data, |split| split != Split::Train, "held-out")?;
     let sampler = match args.sampler {
         SamplerArg::Ddpm => Sampler::default(),
-        SamplerArg::Ddim => Sampler::Ddim(DdimOptions::default()),
+        SamplerArg::Fast => Sampler::Ddim(DdimOptions::default()),
     };
     let load = |name: &str| -> anyhow::Result<Option<TrajGenerator>> {
         let dir = args.weights.join(name);

@@ -4,6 +4,7 @@ mod args;
 mod capture;
 mod clips;
 mod eval;
+mod generate;
 mod hand;
 mod pack;
 mod plot;
@@ -27,6 +28,7 @@ fn main() -> ExitCode {
 
 fn run(args: Args) -> anyhow::Result<()> {
     match args.command {
+        Command::Generate(generate_args) => generate::run(&generate_args),
         Command::Hand(hand_args) => hand::run(&hand_args),
         Command::Capture(capture_args) => capture::run(&capture_args),
         Command::Train(train_args) => train::run(&train_args),

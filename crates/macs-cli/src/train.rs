@@ -6,6 +6,7 @@ use anyhow::{Context, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use macs::core::burn::tensor::Device;
 use macs::core::data::Split;
+use macs::core::diffusion::Prediction;
 use macs::core::nets::{
     ConNetConfig, ContactDataStats, ContactTraining, HandArchitecture, HandDataStats,
     HandDiffConfig, HandLossWeights, HandTraining, RatioNetConfig, RatioTraining, Trainable,
@@ -13,7 +14,7 @@ use macs::core::nets::{
 };
 use macs::core::training::{LossLog, RunSettings, RunSummary, StepReport, train};
 
-use crate::args::{DeviceArg, HandArchArg, ModelArg, TrainArgs};
+use crate::args::{DeviceArg, HandArchArg, ModelArg, PredictArg, TrainArgs};
 use crate::clips::load_clips;
 use crate::plot::plot_losses;
 
@@ -44,7 +45,7 @@ impl Network {
 
     /// Whether the network can be trained without mass conditioning (`--no-mass`).
     fn has_mass_switch(self) -> bool {
-        matches!(self, Network::Traj)
+        matches!(self, Network::Traj | Network::Hand)
     }
 
     /// The defaults of the network's run, sized so that all four train in about two hours on
@@ -98,6 +99,10 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
     }
     .autodiff();
     let clips = load_clips(&args.data, |split| split == Split::Train, "training")?;
+    let prediction = match args.predict {
+        PredictArg::Noise => Prediction::Noise,
+        PredictArg::Sample => Prediction::Sample,
+    };
     let mut summaries = Vec::new();
     for network in networks {
         let settings = settings(args, network);
@@ -105,7 +110,8 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
             Network::Traj => {
                 let config = TrajDiffConfig::new(Default::default())
                     .with_seed(args.seed)
-                    .with_mass_conditioned(!args.no_mass);
+                    .with_mass_conditioned(!args.no_mass)
+                    .with_prediction(prediction);
                 let task = TrajTraining::new(config, TrajLossWeights::new(), clips.clone())?;
                 run_task(&task, &settings, args, &device)?
             }
@@ -116,7 +122,9 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
                 };
                 let config = HandDiffConfig::new(HandDataStats::IDENTITY, TrajDataStats::IDENTITY)
                     .with_architecture(architecture)
-                    .with_seed(args.seed);
+                    .with_seed(args.seed)
+                    .with_mass_conditioned(!args.no_mass)
+                    .with_prediction(prediction);
                 let task = HandTraining::new(config, HandLossWeights::new(), clips.clone())?;
                 run_task(&task, &settings, args, &device)?
             }

@@ -38,6 +38,7 @@ fn bench_train_step(c: &mut Criterion) {
                     &mut optimizer,
                     &batch,
                     &schedule,
+                    config.prediction,
                     &mut noise,
                     &weights,
                     1e-4,

@@ -30,7 +30,7 @@ pub use error::DataError;
 pub use manifest::{
     ClipEntry, MANIFEST_FILE, MANIFEST_FORMAT, MANIFEST_VERSION, Manifest, Split, SubjectEntry,
 };
-pub use npz_write::FORMAT_VERSION;
+pub use npz_write::{FORMAT_VERSION, Npy, encode_npz};
 
 /// Frames per second of the procedural dataset.
 pub const DEFAULT_FPS: f64 = 30.0;

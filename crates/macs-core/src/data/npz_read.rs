@@ -183,7 +183,7 @@ fn fixed<T, D: Dimension>(
 #[cfg(test)]
 #[allow(clippy::unwrap_used, clippy::expect_used)]
 mod tests {
-    use super::super::npz_write::{Npy, encode};
+    use super::super::npz_write::{Npy, encode_npz};
     use super::*;
     use ndarray::{ArrayD, arr0};
 
@@ -203,7 +203,7 @@ mod tests {
             Some(array) => members[at].1 = array,
             None => drop(members.remove(at)),
         }
-        encode(&members).unwrap()
+        encode_npz(&members).unwrap()
     }
 
     fn f32_member(member: &str) -> ArrayD<f32> {

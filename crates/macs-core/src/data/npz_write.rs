@@ -20,19 +20,27 @@ use crate::export::write_atomic;
 pub const FORMAT_VERSION: u32 = 1;
 
 /// One NPZ member's array, by element type. Scalars are 0-d arrays.
+///
+/// Public so that other files in numpy form (the pipeline's motion export) are written the
+/// same deterministic way as clips.
 #[derive(Debug, Clone)]
-pub(crate) enum Npy {
+pub enum Npy {
+    /// `float32`.
     F32(ArrayD<f32>),
+    /// `float64`.
     F64(ArrayD<f64>),
+    /// `uint8` (also booleans and small enums).
     U8(ArrayD<u8>),
+    /// `uint32`.
     U32(ArrayD<u32>),
+    /// `uint64`.
     U64(ArrayD<u64>),
 }
 
 impl Clip {
     /// Encodes the clip as NPZ bytes, as [`Clip::write_npz`] would write them.
     pub fn to_npz_bytes(&self) -> Result<Vec<u8>, DataError> {
-        encode(&self.npz_members())
+        encode_npz(&self.npz_members())
     }
 
     /// Writes the clip to `path` as an NPZ file, atomically (a temporary file renamed over
@@ -116,8 +124,13 @@ impl Clip {
     }
 }
 
-/// Writes `members` in order into an uncompressed NPZ archive in memory.
-pub(crate) fn encode(members: &[(&'static str, Npy)]) -> Result<Vec<u8>, DataError> {
+/// Writes `members` in order into an uncompressed NPZ archive in memory: the same bytes for
+/// the same members every time.
+///
+/// # Errors
+///
+/// [`DataError::Encode`] naming the member that could not be written.
+pub fn encode_npz(members: &[(&'static str, Npy)]) -> Result<Vec<u8>, DataError> {
     let mut npz = NpzWriter::new(Cursor::new(Vec::new()));
     for (member, array) in members {
         let member = *member;

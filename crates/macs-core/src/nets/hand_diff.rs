@@ -34,7 +34,7 @@ use super::{
     UNet2dConfig,
 };
 use crate::data::TWO_HAND_KEYPOINTS;
-use crate::diffusion::{DiffusionError, NoiseSchedule};
+use crate::diffusion::{DiffusionError, NoiseSchedule, Prediction, without_mass};
 
 /// Which network HandDiff is, with its base width (see the module docs for the two).
 ///
@@ -110,12 +110,20 @@ pub struct HandDiffConfig {
     /// Seed of the initial weights.
     #[config(default = 0)]
     pub seed: u64,
+    /// Whether the network sees the mass; `false` is the ablation of the paper's Table 4,
+    /// trained and sampled with the mass feature zeroed.
+    #[config(default = true)]
+    pub mass_conditioned: bool,
+    /// Whether the network outputs ε̂ (the paper's) or x̂₀; see [`Prediction`].
+    #[config(default = "Prediction::Noise")]
+    pub prediction: Prediction,
 }
 
-/// HandDiff's noise predictor ε_θ(x_t, t, Φ, c).
+/// HandDiff's denoiser: ε_θ(x_t, t, Φ, c), or x̂₀ when trained with [`Prediction::Sample`].
 #[derive(Module, Debug)]
 pub struct HandDiff {
     network: HandNetwork,
+    mass_conditioned: bool,
 }
 
 /// The network behind [`HandDiff`], one variant per [`HandArchitecture`].
@@ -207,7 +215,10 @@ impl HandDiffConfig {
                 HandNetwork::Temporal1d(self.unet1d(base_channels).init(device))
             }
         };
-        HandDiff { network }
+        HandDiff {
+            network,
+            mass_conditioned: self.mass_conditioned,
+        }
     }
 }
 
@@ -222,6 +233,11 @@ impl HandDiff {
         trajectory: Tensor<3>,
         condition: Tensor<2>,
     ) -> Tensor<3> {
+        let condition = if self.mass_conditioned {
+            condition
+        } else {
+            without_mass(condition) // [batch, 7]
+        };
         match &self.network {
             HandNetwork::Conv2d(unet) => forward_conv2d(unet, x_t, t, trajectory, condition),
             HandNetwork::Temporal1d(unet) => {

@@ -76,7 +76,7 @@ pub struct HandLossWeights {
 pub struct HandLoss {
     /// The objective of Eq. 9.
     pub total: Tensor<1>,
-    /// L_simple: MSE of ε̂ against ε.
+    /// L_simple: MSE of ε̂ against ε (of x̂₀ against x₀ for an x₀-predicting model).
     pub simple: Tensor<1>,
     /// L_rec (Eq. 11): MSE of x̂₀.
     pub rec: Tensor<1>,
@@ -131,7 +131,8 @@ impl HandLoss {
     }
 }
 
-/// Eq. 9 for a batch: `eps_hat`/`eps` the predicted and true noise, `x0_hat`/`x0` the x̂₀ of
+/// Eq. 9 for a batch: `eps_hat`/`eps` the network output and its L_simple target (the noise,
+/// or x₀ for a [`Prediction::Sample`](crate::diffusion::Prediction) model), `x0_hat`/`x0` the x̂₀ of
 /// Eq. 7 and the clean normalised keypoints, all `[batch, 126, frames]`; `t` the 0-based step
 /// of each item in a `steps`-step schedule.
 ///

@@ -10,10 +10,10 @@ use super::{
     NetError, Trainable, TrajDataStats, hand_batch, hand_loss,
 };
 use crate::data::Clip;
-use crate::diffusion::{NoiseSchedule, NoiseSource};
+use crate::diffusion::{NoiseSchedule, NoiseSource, Prediction};
 
-/// Draws t ~ U{0…T−1} and ε ~ N(0, I) from `noise`, noises `batch.x0` (Eq. 4), predicts ε̂
-/// along the batch's trajectories, forms x̂₀ (Eq. 7), takes Eq. 9 and one `optimizer` step at
+/// Draws t ~ U{0…T−1} and ε ~ N(0, I) from `noise`, noises `batch.x0` (Eq. 4), predicts ε̂ or
+/// x̂₀ (as `prediction` says) along the batch's trajectories, forms x̂₀ (Eq. 7 for ε̂), takes Eq. 9 and one `optimizer` step at
 /// `learning_rate`; returns the updated model and the loss parts before the step.
 ///
 /// `model` and the batch must live on `device` with autodiff enabled (`device.autodiff()`);
@@ -31,7 +31,7 @@ use crate::diffusion::{NoiseSchedule, NoiseSource};
 /// use burn::optim::AdamConfig;
 /// use burn::tensor::{Device, Tensor};
 /// use macs_core::data::Clip;
-/// use macs_core::diffusion::NoiseSource;
+/// use macs_core::diffusion::{NoiseSource, Prediction};
 /// use macs_core::nets::{
 ///     HandArchitecture, HandDataStats, HandDiffConfig, HandLossWeights, TrajDataStats,
 ///     hand_batch, hand_train_step,
@@ -49,7 +49,9 @@ use crate::diffusion::{NoiseSchedule, NoiseSource};
 /// let mut noise = NoiseSource::new(0);
 /// let weights = HandLossWeights::new();
 /// let losses;
-/// (model, losses) = hand_train_step(model, &mut optimizer, &batch, &schedule, &mut noise, &weights, 1e-3, &device)?;
+/// (model, losses) = hand_train_step(
+///     model, &mut optimizer, &batch, &schedule, Prediction::Sample, &mut noise, &weights, 1e-3, &device,
+/// )?;
 /// assert!(losses.total.is_finite());
 /// # let _ = model;
 /// # Ok::<(), Box<dyn std::error::Error>>(())
@@ -60,6 +62,7 @@ pub fn hand_train_step(
     optimizer: &mut ModuleOptimizer,
     batch: &HandBatch,
     schedule: &NoiseSchedule,
+    prediction: Prediction,
     noise: &mut NoiseSource,
     weights: &HandLossWeights,
     learning_rate: f64,
@@ -68,28 +71,30 @@ pub fn hand_train_step(
     let shape = batch.x0.dims(); // [batch, 126, frames]
     let t = noise.timesteps(shape[0], schedule.steps());
     let eps = noise.gaussian(shape, device); // [batch, 126, frames]
-    let loss = hand_objective(&model, batch, schedule, &t, eps, weights)?;
+    let loss = hand_objective(&model, batch, (schedule, prediction), &t, eps, weights)?;
     let values = loss.values()?;
     let grads = GradientsParams::from_grads(loss.total.backward(), &model);
     Ok((optimizer.step(learning_rate, model, grads), values))
 }
 
 /// Eq. 9 of `model` on `batch` at the steps `t` (one per item) with the noise `eps`
-/// `[batch, 126, frames]`: x_t by Eq. 4, ε̂ from the model, x̂₀ by Eq. 7.
+/// `[batch, 126, frames]`: x_t by Eq. 4, the model's ε̂ or x̂₀ (as `prediction` says), x̂₀ by
+/// Eq. 7 from ε̂.
 pub(crate) fn hand_objective(
     model: &HandDiff,
     batch: &HandBatch,
-    schedule: &NoiseSchedule,
+    (schedule, prediction): (&NoiseSchedule, Prediction),
     t: &[usize],
     eps: Tensor<3>,
     weights: &HandLossWeights,
 ) -> Result<HandLoss, NetError> {
     let x_t = schedule.noise(batch.x0.clone(), t, eps.clone())?; // [batch, 126, frames]
     let (trajectory, condition) = (batch.trajectory.clone(), batch.condition.clone());
-    let eps_hat = model.forward(x_t.clone(), t, trajectory, condition); // [batch, 126, frames]
-    let x0_hat = schedule.predict_x0(x_t, t, eps_hat.clone())?; // [batch, 126, frames]
+    let output = model.forward(x_t.clone(), t, trajectory, condition); // [batch, 126, frames]
+    let x0_hat = prediction.x0(schedule, x_t, t, output.clone())?; // [batch, 126, frames]
     let x0 = batch.x0.clone(); // [batch, 126, frames]
-    hand_loss(eps_hat, eps, x0_hat, x0, t, schedule.steps(), weights)
+    let target = prediction.target(eps, x0.clone());
+    hand_loss(output, target, x0_hat, x0, t, schedule.steps(), weights)
 }
 
 /// HandDiff's [`Trainable`]: the training clips, the model config (whose statistics come from
@@ -177,6 +182,7 @@ impl Trainable for HandTraining {
             optimizer,
             &batch,
             &self.schedule,
+            self.config.prediction,
             noise,
             &self.weights,
             learning_rate,
@@ -227,7 +233,8 @@ mod tests {
                 .map(|_| {
                     let t = draws.timesteps(clips.len(), schedule.steps());
                     let eps = draws.gaussian(batch.x0.dims(), &device);
-                    let loss = hand_objective(model, &batch, &schedule, &t, eps, &weights);
+                    let objective = (&schedule, Prediction::Noise);
+                    let loss = hand_objective(model, &batch, objective, &t, eps, &weights);
                     loss.unwrap().values().unwrap().total
                 })
                 .collect();
@@ -242,6 +249,7 @@ mod tests {
                 &mut optimizer,
                 &batch,
                 &schedule,
+                Prediction::Noise,
                 &mut noise,
                 &weights,
                 learning_rate,

@@ -4,8 +4,9 @@
 //! - TrajDiff (Sec. 3.3.1): object trajectories from mass and action, a 1D UNet
 //!   ([`TrajDiff`], [`TrajGenerator`] to sample a trained one);
 //! - HandDiff (Sec. 3.2): both hands' keypoints from the trajectory, mass and action, the
-//!   paper's 2D UNet or a temporal 1D UNet ([`HandDiff`], [`HandArchitecture`]);
-//! - ConNet (Sec. 3.2): per-vertex contact probabilities ([`ConNet`]);
+//!   paper's 2D UNet or a temporal 1D UNet ([`HandDiff`], [`HandArchitecture`],
+//!   [`HandGenerator`] to sample a trained one);
+//! - ConNet (Sec. 3.2): per-vertex contact probabilities ([`ConNet`], [`ContactPredictor`]);
 //! - RatioNet and the NTT (Sec. 3.3.2): the mass-dependent timing of a drawn path
 //!   ([`RatioNet`], [`assemble_ntt`]).
 //!
@@ -18,12 +19,14 @@ mod activation;
 mod contact_data;
 mod contact_loss;
 mod contact_net;
+mod contact_predict;
 mod contact_scores;
 mod contact_train;
 mod embedding;
 mod error;
 mod hand_data;
 mod hand_diff;
+mod hand_generate;
 mod hand_loss;
 mod hand_train;
 mod motion_terms;
@@ -56,12 +59,14 @@ pub use contact_data::{
 };
 pub use contact_loss::{MAX_POSITIVE_WEIGHT, contact_bce, contact_positive_weight};
 pub use contact_net::{ConNet, ConNetConfig, frame_probabilities};
+pub use contact_predict::{ContactPredictor, FrameContacts};
 pub use contact_scores::{ContactScores, contact_scores};
 pub use contact_train::{ContactStepValues, ContactTraining, contact_train_step};
 pub use embedding::StepConditionEmbedding;
 pub use error::NetError;
 pub use hand_data::{HAND_CHANNELS, HandBatch, HandDataStats, hand_batch};
 pub use hand_diff::{HandArchitecture, HandDiff, HandDiffConfig};
+pub use hand_generate::{FrameKeypoints, HandGenerator};
 pub use hand_loss::{
     BONES_PER_HAND, HandLoss, HandLossValues, HandLossWeights, hand_bones, hand_loss,
 };
@@ -81,7 +86,7 @@ pub use traj_data::{MIN_SCALE_M, TRAJ_CHANNELS, TrajBatch, TrajDataStats, trajec
 pub use traj_diff::{TrajDiff, TrajDiffConfig};
 pub use traj_generate::{MotionRequest, TrajGenerator};
 pub use traj_loss::{TrajLoss, TrajLossValues, TrajLossWeights, geo_weight, traj_loss};
-pub use traj_sample::traj_from_sample;
+pub use traj_sample::{traj_from_sample, trajectory_from_poses};
 pub use traj_train::{TrajTraining, train_step};
 pub use unet1d::{UNet1d, UNet1dConfig};
 pub use unet2d::{UNet2d, UNet2dConfig};

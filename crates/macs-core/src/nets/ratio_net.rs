@@ -112,6 +112,11 @@ impl RatioNet {
         self.path_points
     }
 
+    /// Frames N of the timing it outputs (the width of its last layer, `[hidden, N]`).
+    pub fn frames(&self) -> usize {
+        self.output.weight.dims()[1]
+    }
+
     /// The NTT of Sec. 3.3.2 for a user path `points` (metres, any number ≥ 2) and an object of
     /// `mass_kg`: the path resampled to N_fix points, RatioNet's timing on it, one point per
     /// frame (Eq. 24).

@@ -1,13 +1,13 @@
 //! [`TrajDiff`]: the object-trajectory diffusion model of Sec. 3.3.1, a [`UNet1d`] from the
-//! 21 channels of a noisy trajectory x_t (see [`TRAJ_CHANNELS`]) to its noise ε̂, conditioned
-//! on the step and on the mass and action.
+//! 21 channels of a noisy trajectory x_t (see [`TRAJ_CHANNELS`]) to its noise ε̂ (or to x̂₀,
+//! see [`Prediction`]), conditioned on the step and on the mass and action.
 
 use burn::config::Config;
 use burn::module::Module;
 use burn::tensor::{Device, Tensor};
 
 use super::{TRAJ_CHANNELS, TrajDataStats, UNet1d, UNet1dConfig};
-use crate::diffusion::{DiffusionError, NoiseSchedule, without_mass};
+use crate::diffusion::{DiffusionError, NoiseSchedule, Prediction, without_mass};
 
 /// Everything that defines a TrajDiff model besides its weights: the network size, the
 /// diffusion length and the data normalisation it was trained with.
@@ -34,9 +34,12 @@ pub struct TrajDiffConfig {
     /// trained and sampled with the mass feature zeroed.
     #[config(default = true)]
     pub mass_conditioned: bool,
+    /// Whether the network outputs ε̂ (the paper's) or x̂₀; see [`Prediction`].
+    #[config(default = "Prediction::Noise")]
+    pub prediction: Prediction,
 }
 
-/// TrajDiff's noise predictor ε_θ(x_t, t, c).
+/// TrajDiff's denoiser: ε_θ(x_t, t, c), or x̂₀ when trained with [`Prediction::Sample`].
 #[derive(Module, Debug)]
 pub struct TrajDiff {
     unet: UNet1d,
@@ -92,7 +95,7 @@ impl TrajDiffConfig {
 }
 
 impl TrajDiff {
-    /// ε̂ `[batch, 21, frames]` for the normalised noisy trajectories `x_t`
+    /// ε̂ (or x̂₀) `[batch, 21, frames]` for the normalised noisy trajectories `x_t`
     /// `[batch, 21, frames]` at the 0-based steps `t` (one per item) under the conditions
     /// `condition` `[batch, 7]`.
     pub fn forward(&self, x_t: Tensor<3>, t: &[usize], condition: Tensor<2>) -> Tensor<3> {
@@ -151,7 +154,7 @@ mod tests {
         assert_eq!(back.schedule().unwrap().steps(), 50);
         // Every field is required: a config from another version is refused, not guessed.
         let mut old = serde_json::to_value(&config).unwrap();
-        old.as_object_mut().unwrap().remove("mass_conditioned");
+        old.as_object_mut().unwrap().remove("prediction");
         assert!(serde_json::from_value::<TrajDiffConfig>(old).is_err());
     }
 

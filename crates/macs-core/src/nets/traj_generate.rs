@@ -83,9 +83,10 @@ impl TrajGenerator {
             .map(|r| condition_vector(r.mass_kg, r.action))
             .collect::<Result<Vec<[f32; CONDITION_DIM]>, _>>()?;
         let condition = condition_tensor(&rows, device); // [batch, 7]
-        let mut predictor = |x_t: Tensor<3>, t: &[usize]| {
+        let network = |x_t: Tensor<3>, t: &[usize]| {
             self.model.forward(x_t, t, condition.clone()) // [batch, 21, frames]
         };
+        let mut predictor = self.config.prediction.predictor(&self.schedule, network);
         let shape = [requests.len(), TRAJ_CHANNELS, frames];
         Ok(sampler.sample(&self.schedule, &mut predictor, shape, device, seed)?)
     }

@@ -49,7 +49,7 @@ pub fn geo_weight(t: usize, steps: usize) -> f64 {
 pub struct TrajLoss {
     /// The objective of Eq. 20.
     pub total: Tensor<1>,
-    /// L_simple: MSE of ε̂ against ε.
+    /// L_simple: MSE of ε̂ against ε (of x̂₀ against x₀ for an x₀-predicting model).
     pub simple: Tensor<1>,
     /// L_rec: MSE of x̂₀.
     pub rec: Tensor<1>,
@@ -110,7 +110,8 @@ impl TrajLoss {
     }
 }
 
-/// Eq. 20 for a batch: `eps_hat`/`eps` the predicted and true noise, `x0_hat`/`x0` the x̂₀ of
+/// Eq. 20 for a batch: `eps_hat`/`eps` the network output and its L_simple target (the
+/// noise, or x₀ for a [`Prediction::Sample`](crate::diffusion::Prediction) model), `x0_hat`/`x0` the x̂₀ of
 /// Eq. 7 and the clean normalised trajectories, all `[batch, 21, frames]`; `t` the 0-based
 /// step of each item in a `steps`-step schedule.
 ///

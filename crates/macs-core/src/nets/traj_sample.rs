@@ -1,7 +1,9 @@
 //! [`traj_from_sample`]: a sampled `[batch, 21, frames]` tensor back to object poses, the
-//! rotation recovered by Procrustes from the six reference vertices (Sec. 3.3.1).
+//! rotation recovered by Procrustes from the six reference vertices (Sec. 3.3.1), and its
+//! inverse [`trajectory_from_poses`], which turns poses (sampled, or from a user's path) into
+//! the conditioning input of HandDiff and ConNet.
 
-use burn::tensor::Tensor;
+use burn::tensor::{Device, Tensor, TensorData};
 use glam::DVec3;
 
 use super::readback::floats;
@@ -93,6 +95,65 @@ pub fn traj_from_sample(
         .collect()
 }
 
+/// The normalised `[tracks, 21, frames]` tensor of object poses: channels 0–2 each pose's
+/// translation, the rest the template of [`traj_from_sample`] at `radius_m`, rotated.
+///
+/// The networks were trained on one object size, so a caller passes the training radius
+/// (√3 · `stats.vertex_scale_m` for a sphere) whatever the real object is: the reference
+/// vertices then carry the orientation in the form the network knows, and the real geometry
+/// enters only the fit.
+///
+/// # Errors
+///
+/// [`NetError::EmptyBatch`] for no tracks or an empty one, [`NetError::FrameMismatch`] when
+/// the tracks differ in length, [`NetError::NonFinite`] for a NaN or infinite pose.
+pub fn trajectory_from_poses(
+    tracks: &[&[RigidTransform]],
+    radius_m: f64,
+    stats: &TrajDataStats,
+    device: &Device,
+) -> Result<Tensor<3>, NetError> {
+    let frames = tracks.first().map_or(0, |track| track.len());
+    if frames == 0 {
+        return Err(NetError::EmptyBatch);
+    }
+    let mut values = Vec::with_capacity(tracks.len() * TRAJ_CHANNELS * frames);
+    for (index, track) in tracks.iter().enumerate() {
+        if track.len() != frames {
+            let got = track.len();
+            return Err(NetError::FrameMismatch {
+                clip: index,
+                expected: frames,
+                got,
+            });
+        }
+        let rows: Vec<[f64; TRAJ_CHANNELS]> = track
+            .iter()
+            .map(|pose| {
+                let mut row = [0.0; TRAJ_CHANNELS];
+                row[..3].copy_from_slice(&pose.translation.to_array());
+                for (k, direction) in TEMPLATE.iter().enumerate() {
+                    let vertex = pose.rotation * (*direction * radius_m);
+                    row[3 + 3 * k..6 + 3 * k].copy_from_slice(&vertex.to_array());
+                }
+                row
+            })
+            .collect();
+        if let Some(&bad) = rows.iter().flatten().find(|v| !v.is_finite()) {
+            return Err(NetError::NonFinite {
+                quantity: "object pose",
+                value: bad,
+            });
+        }
+        for channel in 0..TRAJ_CHANNELS {
+            values.extend(rows.iter().map(|row| row[channel] as f32));
+        }
+    }
+    let shape = [tracks.len(), TRAJ_CHANNELS, frames];
+    let metres: Tensor<3> = Tensor::from_data(TensorData::new(values, shape), device);
+    Ok(stats.normalise(metres)) // [tracks, 21, frames]
+}
+
 #[cfg(test)]
 #[allow(clippy::unwrap_used, clippy::expect_used)]
 mod tests {
@@ -133,6 +194,44 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn poses_become_the_clips_own_channels_and_come_back() {
+        let device = Device::flex();
+        let frames = 9;
+        let clips = tiny_clips(2, frames);
+        let stats = TrajDataStats::from_clips(&clips).unwrap();
+        let tracks: Vec<Vec<RigidTransform>> = (0..2)
+            .map(|k| {
+                (0..frames)
+                    .map(|f| {
+                        let (rotation, centre) = pose(k, f, frames);
+                        RigidTransform::new(rotation, centre)
+                    })
+                    .collect()
+            })
+            .collect();
+        let views: Vec<&[RigidTransform]> = tracks.iter().map(Vec::as_slice).collect();
+        let from_poses = trajectory_from_poses(&views, 0.05, &stats, &device).unwrap();
+        let from_clips = trajectory_batch(&clips, &stats, &device).unwrap().x0;
+        let error = (from_poses.clone() - from_clips)
+            .abs()
+            .max()
+            .into_scalar::<f32>();
+        assert!(error < 1e-4, "{error}");
+        let back = traj_from_sample(from_poses, &stats).unwrap();
+        for (got, want) in back.iter().flatten().zip(tracks.iter().flatten()) {
+            assert!(got.rotation.dot(want.rotation).abs() > 1.0 - 1e-9);
+            assert!((got.translation - want.translation).length() < 1e-5);
+        }
+        let short = [views[0], &views[1][..4]];
+        let error = trajectory_from_poses(&short, 0.05, &stats, &device).unwrap_err();
+        assert!(matches!(error, NetError::FrameMismatch { clip: 1, .. }));
+        assert_eq!(
+            trajectory_from_poses(&[], 0.05, &stats, &device).unwrap_err(),
+            NetError::EmptyBatch
+        );
     }
 
     #[test]

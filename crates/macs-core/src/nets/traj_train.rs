@@ -10,10 +10,10 @@ use super::{
     TrajLossWeights, traj_loss, trajectory_batch,
 };
 use crate::data::Clip;
-use crate::diffusion::{NoiseSchedule, NoiseSource};
+use crate::diffusion::{NoiseSchedule, NoiseSource, Prediction};
 
-/// Draws t ~ U{0…T−1} and ε ~ N(0, I) from `noise`, noises `batch.x0` (Eq. 4), predicts ε̂,
-/// forms x̂₀ (Eq. 7), takes Eq. 20 and one `optimizer` step at `learning_rate`; returns the
+/// Draws t ~ U{0…T−1} and ε ~ N(0, I) from `noise`, noises `batch.x0` (Eq. 4), predicts ε̂ or
+/// x̂₀ as `prediction` says, forms x̂₀ (Eq. 7 for ε̂), takes Eq. 20 and one `optimizer` step at `learning_rate`; returns the
 /// updated model and the loss parts before the step.
 ///
 /// `model` and the batch must live on `device` with autodiff enabled (`device.autodiff()`);
@@ -31,7 +31,7 @@ use crate::diffusion::{NoiseSchedule, NoiseSource};
 /// use burn::optim::AdamConfig;
 /// use burn::tensor::Device;
 /// use macs_core::data::Clip;
-/// use macs_core::diffusion::NoiseSource;
+/// use macs_core::diffusion::{NoiseSource, Prediction};
 /// use macs_core::nets::{TrajDataStats, TrajDiffConfig, TrajLossWeights, train_step, trajectory_batch};
 ///
 /// let device = Device::flex().autodiff();
@@ -44,7 +44,9 @@ use crate::diffusion::{NoiseSchedule, NoiseSource};
 /// let mut noise = NoiseSource::new(0);
 /// let weights = TrajLossWeights::new();
 /// let losses;
-/// (model, losses) = train_step(model, &mut optimizer, &batch, &schedule, &mut noise, &weights, 1e-3, &device)?;
+/// (model, losses) = train_step(
+///     model, &mut optimizer, &batch, &schedule, Prediction::Sample, &mut noise, &weights, 1e-3, &device,
+/// )?;
 /// assert!(losses.total.is_finite());
 /// # let _ = model;
 /// # Ok::<(), Box<dyn std::error::Error>>(())
@@ -55,6 +57,7 @@ pub fn train_step(
     optimizer: &mut ModuleOptimizer,
     batch: &TrajBatch,
     schedule: &NoiseSchedule,
+    prediction: Prediction,
     noise: &mut NoiseSource,
     weights: &TrajLossWeights,
     learning_rate: f64,
@@ -64,11 +67,11 @@ pub fn train_step(
     let t = noise.timesteps(shape[0], schedule.steps());
     let eps = noise.gaussian(shape, device); // [batch, 21, frames]
     let x_t = schedule.noise(batch.x0.clone(), &t, eps.clone())?; // [batch, 21, frames]
-    let eps_hat = model.forward(x_t.clone(), &t, batch.condition.clone()); // [batch, 21, frames]
-    let x0_hat = schedule.predict_x0(x_t, &t, eps_hat.clone())?; // [batch, 21, frames]
+    let output = model.forward(x_t.clone(), &t, batch.condition.clone()); // [batch, 21, frames]
+    let x0_hat = prediction.x0(schedule, x_t, &t, output.clone())?; // [batch, 21, frames]
     let loss = traj_loss(
-        eps_hat,
-        eps,
+        output,
+        prediction.target(eps, batch.x0.clone()),
         x0_hat,
         batch.x0.clone(),
         &t,
@@ -171,6 +174,7 @@ impl Trainable for TrajTraining {
             optimizer,
             &batch,
             &self.schedule,
+            self.config.prediction,
             noise,
             &self.weights,
             learning_rate,
@@ -200,7 +204,7 @@ mod tests {
     use crate::diffusion::BetaSchedule;
 
     #[test]
-    fn a_tiny_model_overfits_four_trajectories() {
+    fn a_tiny_model_overfits_four_trajectories_in_both_parameterisations() {
         let device = Device::flex().autodiff();
         let clips = tiny_clips(4, 16);
         let stats = TrajDataStats::from_clips(&clips).unwrap();
@@ -217,27 +221,33 @@ mod tests {
         };
         let schedule = NoiseSchedule::new(kind, config.diffusion_steps).unwrap();
         let batch = trajectory_batch(&clips, &stats, &device).unwrap();
-        let (mut model, mut optimizer) = (config.init(&device), AdamConfig::new().init());
-        let (mut noise, weights) = (NoiseSource::new(3), TrajLossWeights::new());
-        let mut totals = Vec::new();
-        for _ in 0..STEPS {
-            let losses;
-            (model, losses) = train_step(
-                model,
-                &mut optimizer,
-                &batch,
-                &schedule,
-                &mut noise,
-                &weights,
-                3e-3,
-                &device,
-            )
-            .unwrap();
-            totals.push(losses.total);
+        for prediction in [Prediction::Noise, Prediction::Sample] {
+            let (mut model, mut optimizer) = (config.init(&device), AdamConfig::new().init());
+            let (mut noise, weights) = (NoiseSource::new(3), TrajLossWeights::new());
+            let mut totals = Vec::new();
+            for _ in 0..STEPS {
+                let losses;
+                (model, losses) = train_step(
+                    model,
+                    &mut optimizer,
+                    &batch,
+                    &schedule,
+                    prediction,
+                    &mut noise,
+                    &weights,
+                    3e-3,
+                    &device,
+                )
+                .unwrap();
+                totals.push(losses.total);
+            }
+            let mean = |s: &[f64]| s.iter().sum::<f64>() / s.len() as f64;
+            let (first, last) = (mean(&totals[..10]), mean(&totals[STEPS - 20..]));
+            assert!(
+                last * 10.0 < first,
+                "{prediction:?}: loss {first} -> {last}"
+            );
         }
-        let mean = |s: &[f64]| s.iter().sum::<f64>() / s.len() as f64;
-        let (first, last) = (mean(&totals[..10]), mean(&totals[STEPS - 20..]));
-        assert!(last * 10.0 < first, "loss {first} -> {last}");
     }
 
     /// Enough for a > 10× fall with margin, about 10 s in the dev profile.

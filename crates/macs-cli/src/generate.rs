@@ -1,0 +1,315 @@
+//! `macs generate`: synthesize clips with the shipped weights and write them as JSON or NPZ,
+//! one file or a deterministic, shardable batch.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, bail};
+use indicatif::{ProgressBar, ProgressStyle};
+use macs::export::MotionRecord;
+use macs::{Motion, ObjectShape, Pipeline, Request, SamplerChoice};
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::args::{FormatArg, GenerateArgs, SamplerArg};
+
+/// What one written clip looked like, for the summary.
+#[derive(Debug, Serialize)]
+struct ClipSummary {
+    path: PathBuf,
+    seed: u64,
+    frames: usize,
+    mean_keypoint_error_mm: f64,
+    max_penetration_mm: f64,
+    warnings: Vec<String>,
+}
+
+pub fn run(args: &GenerateArgs) -> anyhow::Result<()> {
+    let template = request(args)?;
+    let shard = Shard::parse(args.shard.as_deref())?;
+    let batch = args.count > 1 || args.shard.is_some();
+    let format = match (batch, args.format) {
+        (true, format) => format.unwrap_or(FormatArg::Npz),
+        (false, Some(_)) => {
+            bail!("--format applies to --count batches; a single file takes its --out extension")
+        }
+        (false, None) => format_of(&args.out)?,
+    };
+    if args.count == 0 {
+        bail!("--count must be at least 1");
+    }
+    let jobs: Vec<(usize, PathBuf)> = (0..args.count)
+        .filter(|i| shard.contains(*i))
+        .map(|i| {
+            let path = if batch {
+                args.out.join(format!("clip_{i:06}.{}", extension(format)))
+            } else {
+                args.out.clone()
+            };
+            (i, path)
+        })
+        .collect();
+    if batch {
+        std::fs::create_dir_all(&args.out)
+            .with_context(|| format!("creating {}", args.out.display()))?;
+    } else {
+        // Fail before minutes of synthesis, not after.
+        let parent = args.out.parent().filter(|p| !p.as_os_str().is_empty());
+        if parent.is_some_and(|p| !p.is_dir()) {
+            bail!(
+                "cannot write {}: its directory does not exist",
+                args.out.display()
+            );
+        }
+    }
+    let existing = jobs.iter().filter(|(_, p)| p.exists()).count();
+    let jobs: Vec<(usize, PathBuf)> = if args.skip_existing {
+        jobs.into_iter().filter(|(_, p)| !p.exists()).collect()
+    } else {
+        if let Some((_, path)) = jobs.iter().find(|(_, p)| p.exists() && !args.force) {
+            bail!(
+                "{} exists; pass --force to replace it (or --skip-existing to keep it)",
+                path.display()
+            );
+        }
+        jobs
+    };
+    let pipeline = Pipeline::load_default().context("loading the shipped networks")?;
+    let bar = progress(jobs.len(), batch)?;
+    let summaries = jobs
+        .par_iter()
+        .map(|(i, path)| {
+            let request = Request {
+                seed: template.seed.wrapping_add(*i as u64),
+                ..template.clone()
+            };
+            let motion = pipeline
+                .synthesize(&request)
+                .with_context(|| format!("synthesizing clip {i} (seed {})", request.seed))?;
+            write(&motion, path, format, args.force)?;
+            bar.inc(1);
+            Ok(summary(&motion, path))
+        })
+        .collect::<anyhow::Result<Vec<ClipSummary>>>()?;
+    bar.finish_and_clear();
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&summaries)?);
+        return Ok(());
+    }
+    for summary in &summaries {
+        for warning in &summary.warnings {
+            eprintln!("warning: {warning}");
+        }
+    }
+    match summaries.as_slice() {
+        [one] => println!(
+            "wrote {} ({} frames at {} fps, mean keypoint fit error {:.1} mm, deepest penetration {:.1} mm)",
+            one.path.display(),
+            one.frames,
+            macs::FPS,
+            one.mean_keypoint_error_mm,
+            one.max_penetration_mm
+        ),
+        all if args.skip_existing => println!(
+            "wrote {} clips into {} ({existing} already there)",
+            all.len(),
+            args.out.display()
+        ),
+        all => println!("wrote {} clips into {}", all.len(), args.out.display()),
+    }
+    Ok(())
+}
+
+/// The request every clip of the run shares (its seed is offset per clip).
+fn request(args: &GenerateArgs) -> anyhow::Result<Request> {
+    let object = match args.object.to_ascii_lowercase().as_str() {
+        "sphere" => ObjectShape::Sphere,
+        "box" | "cube" => ObjectShape::Box,
+        "cone" => ObjectShape::Cone,
+        "cylinder" => ObjectShape::Cylinder,
+        _ => {
+            let path = PathBuf::from(&args.object);
+            if !path.is_file() {
+                bail!(
+                    "--object {}: not sphere, box, cone or cylinder, and no such mesh file",
+                    args.object
+                );
+            }
+            ObjectShape::Mesh(path)
+        }
+    };
+    let trajectory = args
+        .trajectory
+        .as_deref()
+        .map(read_trajectory)
+        .transpose()?;
+    Ok(Request {
+        mass_kg: args.mass,
+        action: args.action,
+        seed: args.seed,
+        object,
+        trajectory,
+        sampler: match args.sampler {
+            SamplerArg::Ddpm => SamplerChoice::Ddpm,
+            SamplerArg::Fast => SamplerChoice::Fast,
+        },
+    })
+}
+
+/// A drawn path: a JSON array of `[x, y, z]`, or CSV with one `x,y,z` per line.
+fn read_trajectory(path: &Path) -> anyhow::Result<Vec<[f64; 3]>> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("reading the trajectory {}", path.display()))?;
+    if path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("json"))
+    {
+        return serde_json::from_str(&text)
+            .with_context(|| format!("{}: expected a JSON array of [x, y, z]", path.display()));
+    }
+    text.lines()
+        .enumerate()
+        .filter(|(_, line)| !line.trim().is_empty() && !line.trim_start().starts_with('#'))
+        .map(|(number, line)| {
+            let values: Vec<f64> = line
+                .split(',')
+                .map(|v| v.trim().parse::<f64>())
+                .collect::<Result<_, _>>()
+                .with_context(|| {
+                    format!("{}:{}: not numbers: {line}", path.display(), number + 1)
+                })?;
+            match values.as_slice() {
+                &[x, y, z] => Ok([x, y, z]),
+                _ => bail!(
+                    "{}:{}: expected x,y,z, got {} values",
+                    path.display(),
+                    number + 1,
+                    values.len()
+                ),
+            }
+        })
+        .collect()
+}
+
+fn format_of(path: &Path) -> anyhow::Result<FormatArg> {
+    match path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+    {
+        Some(e) if e == "json" => Ok(FormatArg::Json),
+        Some(e) if e == "npz" => Ok(FormatArg::Npz),
+        Some(e) if e == "glb" => bail!(
+            "{}: glTF export is not available yet; write .json or .npz",
+            path.display()
+        ),
+        _ => bail!("{}: the output must end in .json or .npz", path.display()),
+    }
+}
+
+fn extension(format: FormatArg) -> &'static str {
+    match format {
+        FormatArg::Json => "json",
+        FormatArg::Npz => "npz",
+    }
+}
+
+fn write(motion: &Motion, path: &Path, format: FormatArg, force: bool) -> anyhow::Result<()> {
+    let record = MotionRecord::of(motion);
+    match format {
+        FormatArg::Json => record.write_json(path, force),
+        FormatArg::Npz => record.write_npz(path, force),
+    }
+    .with_context(|| format!("writing {}", path.display()))
+}
+
+fn summary(motion: &Motion, path: &Path) -> ClipSummary {
+    let diagnostics: Vec<_> = motion.diagnostics().flatten().collect();
+    let n = diagnostics.len().max(1) as f64;
+    ClipSummary {
+        path: path.to_owned(),
+        seed: motion.request.seed,
+        frames: motion.frame_count(),
+        mean_keypoint_error_mm: diagnostics.iter().map(|d| d.keypoint_error_mm).sum::<f64>() / n,
+        max_penetration_mm: diagnostics
+            .iter()
+            .map(|d| d.max_penetration_mm)
+            .fold(0.0, f64::max),
+        warnings: motion.warnings.clone(),
+    }
+}
+
+fn progress(clips: usize, batch: bool) -> anyhow::Result<ProgressBar> {
+    if !batch {
+        return Ok(ProgressBar::hidden());
+    }
+    let bar = ProgressBar::new(clips as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} clips, ETA {eta}")
+            .context("progress bar template")?
+            .progress_chars("=> "),
+    );
+    Ok(bar)
+}
+
+/// One shard `index/count` of a batch: the clips i with i mod count = index.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Shard {
+    index: usize,
+    count: usize,
+}
+
+impl Shard {
+    fn parse(text: Option<&str>) -> anyhow::Result<Shard> {
+        let Some(text) = text else {
+            return Ok(Shard { index: 0, count: 1 });
+        };
+        let parsed = text
+            .split_once('/')
+            .and_then(|(i, n)| Some((i.trim().parse().ok()?, n.trim().parse().ok()?)));
+        match parsed {
+            Some((index, count)) if count > 0 && index < count => Ok(Shard { index, count }),
+            _ => bail!("--shard {text}: expected I/N with 0 ≤ I < N, e.g. 3/8"),
+        }
+    }
+
+    fn contains(self, clip: usize) -> bool {
+        clip % self.count == self.index
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shards_partition_the_clips() {
+        let shards: Vec<Shard> = (0..3)
+            .map(|i| Shard::parse(Some(&format!("{i}/3"))).unwrap())
+            .collect();
+        for clip in 0..20 {
+            assert_eq!(shards.iter().filter(|s| s.contains(clip)).count(), 1);
+        }
+        for bad in ["3/3", "1", "a/b", "0/0", "-1/2"] {
+            assert!(Shard::parse(Some(bad)).is_err(), "{bad}");
+        }
+        assert_eq!(Shard::parse(None).unwrap(), Shard { index: 0, count: 1 });
+    }
+
+    #[test]
+    fn trajectories_read_from_csv_and_json_with_line_numbers_in_errors() {
+        let dir = tempfile::tempdir().unwrap();
+        let csv = dir.path().join("path.csv");
+        std::fs::write(&csv, "# a drawn line\n0, 1, -0.3\n\n0.2,1.1,-0.3\n").unwrap();
+        assert_eq!(
+            read_trajectory(&csv).unwrap(),
+            vec![[0.0, 1.0, -0.3], [0.2, 1.1, -0.3]]
+        );
+        std::fs::write(&csv, "0,1,2\n0,1\n").unwrap();
+        let error = format!("{:#}", read_trajectory(&csv).unwrap_err());
+        assert!(error.contains(":2: expected x,y,z"), "{error}");
+        let json = dir.path().join("path.json");
+        std::fs::write(&json, "[[0,1,2],[3,4,5]]").unwrap();
+        assert_eq!(read_trajectory(&json).unwrap().len(), 2);
+    }
+}

@@ -1,0 +1,71 @@
+//! [`PipelineError`]: everything that can stop a synthesis, as a value.
+
+use std::path::PathBuf;
+
+use macs_core::data::DataError;
+use macs_core::export::WriteError;
+use macs_core::hand::TemplateError;
+use macs_core::nets::NetError;
+use macs_core::object::{LoadError, ObjectError};
+use macs_fit::FitError;
+
+/// Why a request could not be synthesized or a motion not be written.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum PipelineError {
+    /// The mass is zero, negative, NaN or infinite.
+    #[error("mass must be finite and positive, got {mass_kg} kg")]
+    InvalidMass {
+        /// The requested mass.
+        mass_kg: f64,
+    },
+    /// A drawn trajectory that cannot be followed.
+    #[error("invalid trajectory: {reason}")]
+    InvalidTrajectory {
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// The object could not be built.
+    #[error(transparent)]
+    Object(#[from] ObjectError),
+    /// A mesh file could not be read.
+    #[error("cannot load the object mesh {path}: {source}")]
+    Mesh {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        #[source]
+        source: LoadError,
+    },
+    /// The hand model could not be built.
+    #[error(transparent)]
+    HandModel(#[from] TemplateError),
+    /// A network failed to load or to run.
+    #[error(transparent)]
+    Network(#[from] NetError),
+    /// The hand fit failed.
+    #[error(transparent)]
+    Fit(#[from] FitError),
+    /// An export could not be encoded.
+    #[error(transparent)]
+    Encode(#[from] DataError),
+    /// An export could not be written.
+    #[error(transparent)]
+    Write(#[from] WriteError),
+    /// A JSON export could not be encoded or parsed.
+    #[error("JSON: {0}")]
+    Json(#[from] serde_json::Error),
+    /// A motion that cannot be exported as it is (no frames, mismatched lengths, non-finite
+    /// values, hand models that do not fit it).
+    #[error("cannot export the motion: {reason}")]
+    Export {
+        /// What is wrong.
+        reason: String,
+    },
+    /// A file is not a motion file of this version.
+    #[error("not a motion file of this version: {reason}")]
+    Format {
+        /// What does not match.
+        reason: String,
+    },
+}

@@ -1,0 +1,203 @@
+//! [`MotionRecord`]: a motion as plain arrays, the one layout behind the JSON and NPZ files.
+
+use macs_core::action::Action;
+use macs_core::hand::KEYPOINT_COUNT;
+use serde::{Deserialize, Serialize};
+
+use crate::Motion;
+
+/// The value of the `format` field: what kind of file this is.
+pub const FORMAT_NAME: &str = "macs-motion";
+
+/// The layout version; readers refuse others.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// One synthesized clip as arrays (per frame, outermost), in the units the names say.
+///
+/// Rotations are unit quaternions in `[x, y, z, w]` order (glTF's); positions are world
+/// metres, Y up. The keypoints are HandDiff's (the fit's targets); the wrist pose and joint
+/// angles are the fitted hand model's.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MotionRecord {
+    /// Always [`FORMAT_NAME`].
+    pub format: String,
+    /// Always [`FORMAT_VERSION`].
+    pub version: u32,
+    /// Frames per second.
+    pub fps: f64,
+    /// Number of frames N.
+    pub frames: usize,
+    /// Object mass.
+    pub mass_kg: f64,
+    /// The action.
+    pub action: Action,
+    /// The request's seed.
+    pub seed: u64,
+    /// The object's name (`sphere`, `cuboid`, … or the mesh file's stem).
+    pub object: String,
+    /// Warnings of the synthesis (e.g. an extrapolated mass).
+    pub warnings: Vec<String>,
+    /// `[N][3]`: object centre.
+    pub object_translation_m: Vec<[f32; 3]>,
+    /// `[N][4]`: object rotation.
+    pub object_rotation_xyzw: Vec<[f32; 4]>,
+    /// The left hand.
+    pub left: HandRecord,
+    /// The right hand.
+    pub right: HandRecord,
+}
+
+/// One hand's arrays.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct HandRecord {
+    /// `[N][21][3]`: the 21 keypoints in MediaPipe order.
+    pub keypoints_m: Vec<[[f32; 3]; KEYPOINT_COUNT]>,
+    /// `[N][V]`: contact probability of each mesh vertex.
+    pub contact_probabilities: Vec<Vec<f32>>,
+    /// `[N][3]`: fitted wrist position.
+    pub wrist_translation_m: Vec<[f32; 3]>,
+    /// `[N][4]`: fitted hand orientation.
+    pub wrist_rotation_xyzw: Vec<[f32; 4]>,
+    /// `[N][23]`: fitted joint angles in the order of `macs_core::hand::DOFS`.
+    pub joint_angles_rad: Vec<Vec<f32>>,
+    /// `[N]`: mean distance of the fitted keypoints to the targets.
+    pub keypoint_error_mm: Vec<f32>,
+    /// `[N]`: deepest penetration of the hand into the object.
+    pub max_penetration_mm: Vec<f32>,
+}
+
+impl MotionRecord {
+    /// The record of `motion`.
+    pub fn of(motion: &Motion) -> Self {
+        let hand = |side: usize| HandRecord {
+            keypoints_m: motion
+                .keypoints
+                .iter()
+                .map(|frame| frame[side].map(|p| p.as_vec3().to_array()))
+                .collect(),
+            contact_probabilities: motion.contacts.iter().map(|f| f[side].clone()).collect(),
+            wrist_translation_m: motion
+                .hands
+                .iter()
+                .map(|f| f.params[side].translation.as_vec3().to_array())
+                .collect(),
+            wrist_rotation_xyzw: motion
+                .hands
+                .iter()
+                .map(|f| f.params[side].rotation.as_quat().to_array())
+                .collect(),
+            joint_angles_rad: motion
+                .hands
+                .iter()
+                .map(|f| f.params[side].pose.angles().map(|a| a as f32).to_vec())
+                .collect(),
+            keypoint_error_mm: motion
+                .hands
+                .iter()
+                .map(|f| f.diagnostics[side].keypoint_error_mm as f32)
+                .collect(),
+            max_penetration_mm: motion
+                .hands
+                .iter()
+                .map(|f| f.diagnostics[side].max_penetration_mm as f32)
+                .collect(),
+        };
+        Self {
+            format: FORMAT_NAME.into(),
+            version: FORMAT_VERSION,
+            fps: motion.fps,
+            frames: motion.frame_count(),
+            mass_kg: motion.request.mass_kg,
+            action: motion.request.action,
+            seed: motion.request.seed,
+            object: motion.object.name().into(),
+            warnings: motion.warnings.clone(),
+            object_translation_m: motion
+                .object_poses
+                .iter()
+                .map(|p| p.translation.as_vec3().to_array())
+                .collect(),
+            object_rotation_xyzw: motion
+                .object_poses
+                .iter()
+                .map(|p| p.rotation.as_quat().to_array())
+                .collect(),
+            left: hand(0),
+            right: hand(1),
+        }
+    }
+
+    /// Both hands, `[left, right]`.
+    pub fn hands(&self) -> [&HandRecord; 2] {
+        [&self.left, &self.right]
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
+mod tests {
+    use super::*;
+    use crate::PipelineError;
+    use crate::test_support::tiny_motion;
+
+    #[test]
+    fn a_record_holds_every_frame_in_the_documented_units() {
+        let motion = tiny_motion(4, 6);
+        let record = MotionRecord::of(&motion);
+        assert_eq!((record.frames, record.fps, record.seed), (4, 30.0, 7));
+        assert_eq!(
+            (record.format.as_str(), record.version),
+            (FORMAT_NAME, FORMAT_VERSION)
+        );
+        assert_eq!(record.object, "sphere");
+        let [x, y, z, w] = record.object_rotation_xyzw[3];
+        let turn = (0.3f64 / 2.0).sin() as f32;
+        assert!((y - turn).abs() < 1e-6 && x == 0.0 && z == 0.0 && w > 0.9);
+        assert!((record.object_translation_m[2][1] - 1.02).abs() < 1e-6);
+        assert_eq!(record.right.contact_probabilities[1].len(), 6);
+        assert_eq!(
+            record.left.joint_angles_rad[0].len(),
+            macs_core::hand::DOF_COUNT
+        );
+        assert_eq!(record.right.keypoint_error_mm, vec![2.0, 3.0, 4.0, 5.0]);
+        let wrist = record.left.wrist_translation_m[2];
+        assert!((wrist[0] + 0.15).abs() < 1e-6 && (wrist[2] - (-0.3 + 0.04)).abs() < 1e-6);
+    }
+
+    #[test]
+    fn json_and_npz_round_trip_and_refuse_other_formats() {
+        let record = MotionRecord::of(&tiny_motion(3, 5));
+        let json = record.to_json_bytes().unwrap();
+        assert_eq!(MotionRecord::from_json_bytes(&json).unwrap(), record);
+        let npz = record.to_npz_bytes().unwrap();
+        assert_eq!(npz, record.to_npz_bytes().unwrap(), "deterministic bytes");
+        assert_eq!(MotionRecord::from_npz_bytes(&npz).unwrap(), record);
+
+        let other = MotionRecord {
+            version: FORMAT_VERSION + 1,
+            ..record.clone()
+        };
+        let bytes = other.to_json_bytes().unwrap();
+        let error = MotionRecord::from_json_bytes(&bytes).unwrap_err();
+        assert!(matches!(error, PipelineError::Format { .. }), "{error}");
+        assert!(MotionRecord::from_json_bytes(b"{}").is_err());
+        assert!(MotionRecord::from_npz_bytes(b"not a zip").is_err());
+    }
+
+    #[test]
+    fn writes_are_atomic_and_do_not_replace_files_unless_asked() {
+        let dir = tempfile::tempdir().unwrap();
+        let record = MotionRecord::of(&tiny_motion(2, 3));
+        let path = dir.path().join("clip.npz");
+        record.write_npz(&path, false).unwrap();
+        assert!(record.write_npz(&path, false).is_err());
+        record.write_npz(&path, true).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        assert_eq!(MotionRecord::from_npz_bytes(&bytes).unwrap(), record);
+        let missing = dir.path().join("no/such/dir/clip.json");
+        assert!(record.write_json(&missing, false).is_err());
+        assert!(!missing.exists());
+        let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
+        assert_eq!(names.len(), 1, "no temporary files left behind");
+    }
+}

@@ -1,0 +1,152 @@
+//! [`Motion`]: one synthesized clip, everything every stage produced, and sampling it at an
+//! arbitrary time for a game loop.
+
+use macs_core::glam::DVec3;
+use macs_core::hand::{HandParams, HandPose};
+use macs_core::metrics::{FrameContact, MetricsError, measure_frames};
+use macs_core::nets::{FrameContacts, FrameKeypoints};
+use macs_core::object::Object;
+use macs_core::rotation::RigidTransform;
+use macs_fit::{FittedFrame, FrameDiagnostics};
+
+use crate::Request;
+
+/// One synthesized clip: the object's motion, both hands fitted to it, and the intermediate
+/// results (keypoints, contact probabilities, fit diagnostics), with the request that made it.
+#[derive(Debug, Clone)]
+pub struct Motion {
+    /// The request that produced this motion.
+    pub request: Request,
+    /// Frames per second.
+    pub fps: f64,
+    /// The object, as built for the request (its mesh is what the hands were fitted against).
+    pub object: Object,
+    /// The object's pose per frame, world frame.
+    pub object_poses: Vec<RigidTransform>,
+    /// HandDiff's keypoints per frame (`[left, right]`, MediaPipe order, world metres): the
+    /// targets of the fit.
+    pub keypoints: Vec<FrameKeypoints>,
+    /// ConNet's contact probability of every hand vertex per frame, `[left, right]`.
+    pub contacts: Vec<FrameContacts>,
+    /// The fitted hands per frame: parameters, skinned vertices (temporally smoothed for
+    /// objects other than the training sphere, as the paper does), diagnostics.
+    pub hands: Vec<FittedFrame>,
+    /// What the caller should know about this result (e.g. a mass outside the trained range).
+    pub warnings: Vec<String>,
+}
+
+/// Where everything is at one instant of a [`Motion`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MotionSample {
+    /// The object's pose.
+    pub object_pose: RigidTransform,
+    /// Both hands' parameters, `[left, right]`.
+    pub hands: [HandParams; 2],
+}
+
+impl Motion {
+    /// Number of frames.
+    pub fn frame_count(&self) -> usize {
+        self.object_poses.len()
+    }
+
+    /// Length of the clip in seconds: the time of the last frame.
+    pub fn duration_s(&self) -> f64 {
+        self.frame_count().saturating_sub(1) as f64 / self.fps
+    }
+
+    /// The fit diagnostics per frame, `[left, right]`.
+    pub fn diagnostics(&self) -> impl Iterator<Item = &[FrameDiagnostics; 2]> {
+        self.hands.iter().map(|frame| &frame.diagnostics)
+    }
+
+    /// The skinned vertices of both hands at `frame`, world metres.
+    ///
+    /// # Panics
+    ///
+    /// If `frame >= self.frame_count()`, like slice indexing.
+    pub fn hand_vertices(&self, frame: usize) -> &[Vec<DVec3>; 2] {
+        &self.hands[frame].vertices
+    }
+
+    /// Per frame, how deep the fitted hands reach into the object and how close they come to
+    /// its surface (the evaluation's measure: a frame touches within 5 mm).
+    ///
+    /// # Errors
+    ///
+    /// [`MetricsError`] for an empty or non-finite motion.
+    pub fn measured_contacts(&self) -> Result<Vec<FrameContact>, MetricsError> {
+        let hands: Vec<&[Vec<DVec3>; 2]> = self.hands.iter().map(|f| &f.vertices).collect();
+        let hands: Vec<[&[DVec3]; 2]> = hands
+            .iter()
+            .map(|[l, r]| [l.as_slice(), r.as_slice()])
+            .collect();
+        measure_frames(&self.object, &self.object_poses, &hands)
+    }
+
+    /// The state at `time_s` seconds (clamped into the clip), interpolated between the two
+    /// nearest frames: positions and joint angles linearly, rotations by slerp. This is what a
+    /// game calls every render frame, whatever its frame rate.
+    pub fn sample_at(&self, time_s: f64) -> MotionSample {
+        let last = self.frame_count().saturating_sub(1);
+        let position = (time_s * self.fps).clamp(0.0, last as f64);
+        let before = (position.floor() as usize).min(last);
+        let after = (before + 1).min(last);
+        let w = position - before as f64;
+        let (a, b) = (&self.hands[before].params, &self.hands[after].params);
+        MotionSample {
+            object_pose: lerp_pose(&self.object_poses[before], &self.object_poses[after], w),
+            hands: [lerp_hand(&a[0], &b[0], w), lerp_hand(&a[1], &b[1], w)],
+        }
+    }
+}
+
+fn lerp_pose(a: &RigidTransform, b: &RigidTransform, w: f64) -> RigidTransform {
+    RigidTransform::new(
+        a.rotation.slerp(b.rotation, w),
+        a.translation.lerp(b.translation, w),
+    )
+}
+
+fn lerp_hand(a: &HandParams, b: &HandParams, w: f64) -> HandParams {
+    let angles = std::array::from_fn(|i| {
+        let (x, y) = (a.pose.angles()[i], b.pose.angles()[i]);
+        x + (y - x) * w
+    });
+    HandParams {
+        translation: a.translation.lerp(b.translation, w),
+        rotation: a.rotation.slerp(b.rotation, w),
+        // Between two poses within the limits, so clamping changes nothing but rounding.
+        pose: HandPose::clamped(angles),
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
+mod tests {
+    use crate::test_support::tiny_motion;
+
+    #[test]
+    fn sampling_between_frames_interpolates_and_clamps_at_the_ends() {
+        let motion = tiny_motion(5, 2);
+        assert_eq!(motion.frame_count(), 5);
+        assert!((motion.duration_s() - 4.0 / 30.0).abs() < 1e-12);
+        let at = |frame: f64| motion.sample_at(frame / 30.0);
+        // Frame 2.5: halfway between the two frames in every component.
+        let half = at(2.5);
+        let y = |f: usize| motion.object_poses[f].translation.y;
+        assert!((half.object_pose.translation.y - (y(2) + y(3)) / 2.0).abs() < 1e-12);
+        let angle = half.object_pose.rotation.to_axis_angle().1;
+        assert!((angle - 0.25).abs() < 1e-9, "{angle}");
+        let a = |f: usize, i: usize| motion.hands[f].params[1].pose.angles()[i];
+        for i in 0..macs_core::hand::DOF_COUNT {
+            let expected = (a(2, i) + a(3, i)) / 2.0;
+            assert!((half.hands[1].pose.angles()[i] - expected).abs() < 1e-12);
+        }
+        // Exactly on a frame, and clamped outside the clip.
+        let on_frame = at(1.0).hands[0].translation - motion.hands[1].params[0].translation;
+        assert!(on_frame.length() < 1e-12);
+        assert_eq!(at(-3.0).object_pose, motion.object_poses[0]);
+        assert_eq!(at(99.0).hands, motion.hands[4].params);
+    }
+}

@@ -1,0 +1,240 @@
+//! [`Pipeline`]: the cascade TrajDiff (or RatioNet on a drawn path) → HandDiff → ConNet → fit.
+
+use macs_core::burn::tensor::Device;
+use macs_core::diffusion::{DdimOptions, DdpmOptions, Sampler};
+use macs_core::hand::HandModel;
+use macs_core::nets::{
+    ContactPredictor, HandGenerator, MotionRequest, RatioNet, TrajGenerator, path_length,
+};
+use macs_core::object::Object;
+use macs_core::rotation::RigidTransform;
+use macs_core::seed::derive_seed;
+use macs_fit::{FitConfig, SequenceTargets, fit_sequence};
+
+use crate::{Motion, PipelineError, Request, SamplerChoice, weights};
+
+/// Frame rate of every clip: the capture's, which all four networks were trained at.
+pub const FPS: f64 = 30.0;
+
+/// Masses outside this range (kg) are extrapolation: the capture spans 0.175–4.9 kg.
+pub const TRUSTED_MASS_KG: std::ops::RangeInclusive<f64> = 0.05..=10.0;
+
+/// Shortest drawn path (metres) worth timing: below it the object is simply held.
+const MIN_PATH_M: f64 = 1e-3;
+
+/// Standard deviation (frames) of the temporal smoothing of the hands on objects other than
+/// the training sphere (paper Sec. 3.2).
+const UNSEEN_OBJECT_SMOOTHING_FRAMES: f64 = 3.0;
+
+/// The trained cascade, ready to synthesize.
+///
+/// Holds only immutable state, so one pipeline serves any number of threads (`Send + Sync`);
+/// nothing is global, and every result depends on its [`Request`] alone.
+#[derive(Debug, Clone)]
+pub struct Pipeline {
+    device: Device,
+    trajectories: TrajGenerator,
+    hands: HandGenerator,
+    contacts: ContactPredictor,
+    timing: RatioNet,
+    hand_models: [HandModel; 2],
+    fit: FitConfig,
+}
+
+/// The seeds of the stages, derived from the request's.
+const TRAJECTORY_STREAM: u64 = 1;
+const HAND_STREAM: u64 = 2;
+
+impl Pipeline {
+    /// The shipped weights (embedded in the library) and the procedural hands, on the CPU.
+    ///
+    /// # Errors
+    ///
+    /// [`PipelineError::Network`] if an embedded network does not load (a broken build).
+    pub fn load_default() -> Result<Self, PipelineError> {
+        let device = Device::flex();
+        Self::new(
+            weights::trajectory_generator(&device)?,
+            weights::hand_generator(&device)?,
+            weights::contact_predictor(&device)?,
+            weights::ratio_net(&device)?,
+            device,
+        )
+    }
+
+    /// A pipeline from trained networks on `device`.
+    ///
+    /// # Errors
+    ///
+    /// [`PipelineError::HandModel`] if the procedural hands cannot be built.
+    pub fn new(
+        trajectories: TrajGenerator,
+        hands: HandGenerator,
+        contacts: ContactPredictor,
+        timing: RatioNet,
+        device: Device,
+    ) -> Result<Self, PipelineError> {
+        Ok(Self {
+            device,
+            trajectories,
+            hands,
+            contacts,
+            timing,
+            hand_models: HandModel::procedural_pair()?,
+            fit: FitConfig::default(),
+        })
+    }
+
+    /// The two hand models the fit uses, `[left, right]`.
+    pub fn hand_models(&self) -> &[HandModel; 2] {
+        &self.hand_models
+    }
+
+    /// Frames per clip: the length RatioNet times a path into, which is also the capture's.
+    pub fn frames(&self) -> usize {
+        self.timing.frames()
+    }
+
+    /// Synthesizes one clip.
+    ///
+    /// # Errors
+    ///
+    /// [`PipelineError::InvalidMass`] for a mass that is not finite and positive,
+    /// [`PipelineError::InvalidTrajectory`] for a drawn path with fewer than two distinct or
+    /// any non-finite points, [`PipelineError::Mesh`] for an unreadable object mesh, and the
+    /// networks' and the fit's errors.
+    pub fn synthesize(&self, request: &Request) -> Result<Motion, PipelineError> {
+        let mut warnings = Vec::new();
+        let mass_kg = request.mass_kg;
+        if !(mass_kg.is_finite() && mass_kg > 0.0) {
+            return Err(PipelineError::InvalidMass { mass_kg });
+        }
+        if !TRUSTED_MASS_KG.contains(&mass_kg) {
+            warnings.push(format!(
+                "{mass_kg} kg is outside the trained range [{}, {}] kg: the motion is an extrapolation",
+                TRUSTED_MASS_KG.start(),
+                TRUSTED_MASS_KG.end()
+            ));
+        }
+        let object = request.object.build(mass_kg)?;
+        let condition = MotionRequest {
+            mass_kg,
+            action: Some(request.action),
+        };
+        let object_poses = match &request.trajectory {
+            Some(path) => self.timed_path(path, mass_kg)?,
+            None => self.sampled_trajectory(condition, request)?,
+        };
+        let sampler = sampler(request.sampler);
+        let hand_seed = derive_seed(request.seed, &[HAND_STREAM]);
+        let keypoints = self
+            .hands
+            .sample(
+                &[&object_poses],
+                &[condition],
+                hand_seed,
+                &sampler,
+                &self.device,
+            )?
+            .remove(0);
+        let contacts = self
+            .contacts
+            .predict(&[&object_poses], &[&keypoints], &[condition], &self.device)?
+            .remove(0);
+        let hands = self.fit(&object, request, &object_poses, &keypoints, &contacts)?;
+        Ok(Motion {
+            request: request.clone(),
+            fps: FPS,
+            object,
+            object_poses,
+            keypoints,
+            contacts,
+            hands,
+            warnings,
+        })
+    }
+
+    /// Synthesizes many clips on all cores; each result is exactly what [`Pipeline::synthesize`]
+    /// gives for its request, in the order of `requests`.
+    pub fn synthesize_all(&self, requests: &[Request]) -> Vec<Result<Motion, PipelineError>> {
+        use rayon::prelude::*;
+        requests.par_iter().map(|r| self.synthesize(r)).collect()
+    }
+
+    fn sampled_trajectory(
+        &self,
+        condition: MotionRequest,
+        request: &Request,
+    ) -> Result<Vec<RigidTransform>, PipelineError> {
+        let seed = derive_seed(request.seed, &[TRAJECTORY_STREAM]);
+        let sampler = sampler(request.sampler);
+        let sample =
+            self.trajectories
+                .sample(&[condition], self.frames(), seed, &sampler, &self.device)?;
+        Ok(self.trajectories.poses(sample)?.remove(0))
+    }
+
+    /// A drawn path timed by RatioNet for the mass (Sec. 3.3.2). The object keeps the
+    /// orientation of the training data's rest pose (identity) along the whole path: a drawn
+    /// line says where, not how the object turns, and a steady object is what a user drawing
+    /// a carry expects.
+    fn timed_path(
+        &self,
+        path: &[[f64; 3]],
+        mass_kg: f64,
+    ) -> Result<Vec<RigidTransform>, PipelineError> {
+        let invalid = |reason: String| PipelineError::InvalidTrajectory { reason };
+        if let Some(i) = path.iter().position(|p| p.iter().any(|c| !c.is_finite())) {
+            return Err(invalid(format!("point {i} is not finite")));
+        }
+        let distinct = path.windows(2).any(|w| w[0] != w[1]);
+        if path.len() < 2 || !distinct {
+            return Err(invalid(format!(
+                "it needs at least two distinct points, got {} point(s)",
+                path.len()
+            )));
+        }
+        let points = if path_length(path) < MIN_PATH_M {
+            vec![path[0]; self.frames()]
+        } else {
+            self.timing.ntt(path, mass_kg, &self.device)?
+        };
+        Ok(points
+            .into_iter()
+            .map(|p| RigidTransform::new(Default::default(), p.into()))
+            .collect())
+    }
+
+    fn fit(
+        &self,
+        object: &Object,
+        request: &Request,
+        object_poses: &[RigidTransform],
+        keypoints: &[macs_core::nets::FrameKeypoints],
+        contacts: &[macs_core::nets::FrameContacts],
+    ) -> Result<Vec<macs_fit::FittedFrame>, PipelineError> {
+        let targets = SequenceTargets {
+            keypoints: keypoints.to_vec(),
+            contact_probabilities: contacts.to_vec(),
+            object_poses: object_poses.to_vec(),
+        };
+        let config = FitConfig {
+            smoothing_sigma_frames: (!request.object.is_training_sphere())
+                .then_some(UNSEEN_OBJECT_SMOOTHING_FRAMES),
+            ..self.fit
+        };
+        Ok(fit_sequence(
+            &self.hand_models,
+            Some(object),
+            &targets,
+            &config,
+        )?)
+    }
+}
+
+fn sampler(choice: SamplerChoice) -> Sampler {
+    match choice {
+        SamplerChoice::Ddpm => Sampler::Ddpm(DdpmOptions::default()),
+        SamplerChoice::Fast => Sampler::Ddim(DdimOptions::default()),
+    }
+}

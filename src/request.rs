@@ -1,0 +1,109 @@
+//! [`Request`]: everything that determines one synthesized clip.
+
+use std::path::PathBuf;
+
+use macs_core::action::Action;
+use macs_core::glam::DVec3;
+use macs_core::object::{DEFAULT_OBJECT_RADIUS_M, LoadOptions, Object, load_mesh};
+use serde::{Deserialize, Serialize};
+
+use crate::error::PipelineError;
+
+/// What to synthesize. The same request gives the same [`Motion`](crate::Motion), bit for bit,
+/// on the same machine and backend.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Request {
+    /// Object mass in kilograms: finite and positive; the networks were trained on
+    /// 0.175–4.9 kg, and outside [0.05, 10] kg the result is an extrapolation (see
+    /// [`Motion::warnings`](crate::Motion::warnings)).
+    pub mass_kg: f64,
+    /// What the hands do with the object.
+    pub action: Action,
+    /// Seed of every random draw of the cascade.
+    pub seed: u64,
+    /// The object in the hands.
+    pub object: ObjectShape,
+    /// A drawn path (metres, world frame, any number of points ≥ 2) that the object should
+    /// follow with the timing its mass implies, instead of a synthesized trajectory.
+    pub trajectory: Option<Vec<[f64; 3]>>,
+    /// How to sample the diffusion models.
+    pub sampler: SamplerChoice,
+}
+
+impl Request {
+    /// A request for `mass_kg` and `action` on the default sphere, seed 0, fast sampler.
+    pub fn new(mass_kg: f64, action: Action) -> Self {
+        Self {
+            mass_kg,
+            action,
+            seed: 0,
+            object: ObjectShape::Sphere,
+            trajectory: None,
+            sampler: SamplerChoice::Fast,
+        }
+    }
+}
+
+/// The objects a request can name. The built-in shapes are sized like the capture's 0.1 m
+/// sphere (about a hand span across), so the networks' grasps fit them.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ObjectShape {
+    /// The capture's object: a sphere of radius 0.1 m.
+    Sphere,
+    /// A cube of edge 0.16 m.
+    Box,
+    /// A cone of base radius 0.08 m and height 0.2 m.
+    Cone,
+    /// A cylinder of radius 0.07 m and height 0.2 m.
+    Cylinder,
+    /// A closed triangle mesh from an OBJ or glTF/GLB file, in metres, used as it is.
+    Mesh(PathBuf),
+}
+
+impl ObjectShape {
+    /// The object this shape describes at `mass_kg`.
+    ///
+    /// # Errors
+    ///
+    /// [`PipelineError::Object`] for an invalid mass, [`PipelineError::Mesh`] for a mesh file
+    /// that cannot be read.
+    pub fn build(&self, mass_kg: f64) -> Result<Object, PipelineError> {
+        let object = match self {
+            ObjectShape::Sphere => Object::sphere(DEFAULT_OBJECT_RADIUS_M, mass_kg),
+            ObjectShape::Box => Object::cuboid(DVec3::splat(0.08), mass_kg),
+            ObjectShape::Cone => Object::cone(0.08, 0.2, mass_kg),
+            ObjectShape::Cylinder => Object::cylinder(0.07, 0.2, mass_kg),
+            ObjectShape::Mesh(path) => {
+                let mesh = load_mesh(path, &LoadOptions::default()).map_err(|source| {
+                    PipelineError::Mesh {
+                        path: path.clone(),
+                        source,
+                    }
+                })?;
+                let name = path
+                    .file_stem()
+                    .map_or("mesh".into(), |s| s.to_string_lossy().into_owned());
+                Object::from_mesh(name, mesh, mass_kg)
+            }
+        };
+        Ok(object?)
+    }
+
+    /// Whether this is the object the networks were trained on; every other shape gets the
+    /// paper's temporal smoothing after the fit.
+    pub fn is_training_sphere(&self) -> bool {
+        matches!(self, ObjectShape::Sphere)
+    }
+}
+
+/// How the two diffusion models are sampled.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SamplerChoice {
+    /// All T ancestral steps (the paper's; 300 for trajectories, 150 for hands).
+    Ddpm,
+    /// The strided DDIM sampler with its default number of steps: for interactive use.
+    #[default]
+    Fast,
+}
