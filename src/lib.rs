@@ -51,7 +51,7 @@ mod test_support;
 pub mod weights;
 
 pub use error::PipelineError;
-pub use motion::{Motion, MotionSample};
+pub use motion::{Motion, MotionSample, StageTimings};
 pub use pipeline::{FPS, Pipeline, TRUSTED_MASS_KG};
 pub use request::{ObjectShape, Request, SamplerChoice};
 

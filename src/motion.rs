@@ -33,6 +33,21 @@ pub struct Motion {
     pub hands: Vec<FittedFrame>,
     /// What the caller should know about this result (e.g. a mass outside the trained range).
     pub warnings: Vec<String>,
+    /// Wall-clock seconds each stage took (not part of the result proper: exports leave it out).
+    pub timings: StageTimings,
+}
+
+/// Wall-clock seconds per stage of one synthesis.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct StageTimings {
+    /// TrajDiff, or RatioNet and the NTT for a drawn path.
+    pub trajectory_s: f64,
+    /// HandDiff.
+    pub hands_s: f64,
+    /// ConNet.
+    pub contacts_s: f64,
+    /// The fit.
+    pub fit_s: f64,
 }
 
 /// Where everything is at one instant of a [`Motion`].

@@ -1,5 +1,7 @@
 //! [`Pipeline`]: the cascade TrajDiff (or RatioNet on a drawn path) → HandDiff → ConNet → fit.
 
+use std::time::Instant;
+
 use macs_core::burn::tensor::Device;
 use macs_core::diffusion::{DdimOptions, DdpmOptions, Sampler};
 use macs_core::hand::HandModel;
@@ -11,7 +13,7 @@ use macs_core::rotation::RigidTransform;
 use macs_core::seed::derive_seed;
 use macs_fit::{FitConfig, SequenceTargets, fit_sequence};
 
-use crate::{Motion, PipelineError, Request, SamplerChoice, weights};
+use crate::{Motion, PipelineError, Request, SamplerChoice, StageTimings, weights};
 
 /// Frame rate of every clip: the capture's, which all four networks were trained at.
 pub const FPS: f64 = 30.0;
@@ -121,28 +123,34 @@ impl Pipeline {
             mass_kg,
             action: Some(request.action),
         };
+        let mut clock = Stopwatch::start();
         let object_poses = match &request.trajectory {
             Some(path) => self.timed_path(path, mass_kg)?,
             None => self.sampled_trajectory(condition, request)?,
         };
+        let trajectory_s = clock.lap();
         let sampler = sampler(request.sampler);
         let hand_seed = derive_seed(request.seed, &[HAND_STREAM]);
+        let tracks = [object_poses.as_slice()];
         let keypoints = self
             .hands
-            .sample(
-                &[&object_poses],
-                &[condition],
-                hand_seed,
-                &sampler,
-                &self.device,
-            )?
+            .sample(&tracks, &[condition], hand_seed, &sampler, &self.device)?
             .remove(0);
+        let hands_s = clock.lap();
         let contacts = self
             .contacts
-            .predict(&[&object_poses], &[&keypoints], &[condition], &self.device)?
+            .predict(&tracks, &[&keypoints], &[condition], &self.device)?
             .remove(0);
+        let contacts_s = clock.lap();
         let hands = self.fit(&object, request, &object_poses, &keypoints, &contacts)?;
+        let timings = StageTimings {
+            trajectory_s,
+            hands_s,
+            contacts_s,
+            fit_s: clock.lap(),
+        };
         Ok(Motion {
+            timings,
             request: request.clone(),
             fps: FPS,
             object,
@@ -229,6 +237,23 @@ impl Pipeline {
             &targets,
             &config,
         )?)
+    }
+}
+
+/// Seconds between laps.
+struct Stopwatch(Instant);
+
+impl Stopwatch {
+    fn start() -> Self {
+        Self(Instant::now())
+    }
+
+    /// Seconds since the start or the last lap.
+    fn lap(&mut self) -> f64 {
+        let now = Instant::now();
+        let seconds = now.duration_since(self.0).as_secs_f64();
+        self.0 = now;
+        seconds
     }
 }
 

@@ -78,5 +78,6 @@ pub(crate) fn tiny_motion(frames: usize, vertices: usize) -> Motion {
             .collect(),
         object_poses,
         warnings: vec!["a test".into()],
+        timings: Default::default(),
     }
 }

@@ -17,7 +17,7 @@ pub struct Args {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Synthesize two hands manipulating an object of a given mass (the shipped weights; no
-    /// files needed), or time a drawn path for that mass, and write JSON or NPZ.
+    /// files needed), or time a drawn path for that mass, and write glTF, JSON or NPZ.
     Generate(GenerateArgs),
     /// Pose the procedural hand model and write it as a mesh (OBJ), to inspect it in any 3-D tool.
     Hand(HandArgs),
@@ -35,7 +35,7 @@ pub enum Command {
 /// Flags of `macs generate`.
 #[derive(Debug, clap::Args)]
 #[command(after_help = "Examples:\n  \
-    macs generate --mass 2 --action lift --out lift.json\n  \
+    macs generate --mass 2 --action lift --out lift.glb\n  \
     macs generate --mass 0.2 --action move --trajectory path.csv --out move.npz\n  \
     macs generate --mass 5 --action pass --count 1000 --shard 3/8 --out data/ --format npz")]
 pub struct GenerateArgs {
@@ -59,7 +59,7 @@ pub struct GenerateArgs {
     /// fast (strided DDIM, interactive) or ddpm (all steps, the paper's).
     #[arg(long, value_enum, default_value_t = SamplerArg::Fast)]
     pub sampler: SamplerArg,
-    /// Output file (.json or .npz); with --count, a directory for clip_NNNNNN files.
+    /// Output file (.glb, .json or .npz); with --count, a directory for clip_NNNNNN files.
     #[arg(long)]
     pub out: PathBuf,
     /// How many clips (seeds SEED … SEED + COUNT − 1), for bulk data.
@@ -90,6 +90,8 @@ pub enum FormatArg {
     Json,
     /// The same arrays as NPZ, for numpy.
     Npz,
+    /// Binary glTF: both skinned hands on the WebXR skeleton, the object, one animation.
+    Glb,
 }
 
 /// Flags of `macs pack`.

@@ -5,8 +5,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
 use indicatif::{ProgressBar, ProgressStyle};
-use macs::export::MotionRecord;
-use macs::{Motion, ObjectShape, Pipeline, Request, SamplerChoice};
+use macs::export::{MotionRecord, write_glb};
+use macs::{Motion, ObjectShape, Pipeline, Request, SamplerChoice, StageTimings};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -21,6 +21,7 @@ struct ClipSummary {
     mean_keypoint_error_mm: f64,
     max_penetration_mm: f64,
     warnings: Vec<String>,
+    seconds: StageTimings,
 }
 
 pub fn run(args: &GenerateArgs) -> anyhow::Result<()> {
@@ -85,7 +86,7 @@ pub fn run(args: &GenerateArgs) -> anyhow::Result<()> {
             let motion = pipeline
                 .synthesize(&request)
                 .with_context(|| format!("synthesizing clip {i} (seed {})", request.seed))?;
-            write(&motion, path, format, args.force)?;
+            write(&pipeline, &motion, path, format, args.force)?;
             bar.inc(1);
             Ok(summary(&motion, path))
         })
@@ -198,11 +199,11 @@ fn format_of(path: &Path) -> anyhow::Result<FormatArg> {
     {
         Some(e) if e == "json" => Ok(FormatArg::Json),
         Some(e) if e == "npz" => Ok(FormatArg::Npz),
-        Some(e) if e == "glb" => bail!(
-            "{}: glTF export is not available yet; write .json or .npz",
+        Some(e) if e == "glb" => Ok(FormatArg::Glb),
+        _ => bail!(
+            "{}: the output must end in .glb, .json or .npz",
             path.display()
         ),
-        _ => bail!("{}: the output must end in .json or .npz", path.display()),
     }
 }
 
@@ -210,14 +211,21 @@ fn extension(format: FormatArg) -> &'static str {
     match format {
         FormatArg::Json => "json",
         FormatArg::Npz => "npz",
+        FormatArg::Glb => "glb",
     }
 }
 
-fn write(motion: &Motion, path: &Path, format: FormatArg, force: bool) -> anyhow::Result<()> {
-    let record = MotionRecord::of(motion);
+fn write(
+    pipeline: &Pipeline,
+    motion: &Motion,
+    path: &Path,
+    format: FormatArg,
+    force: bool,
+) -> anyhow::Result<()> {
     match format {
-        FormatArg::Json => record.write_json(path, force),
-        FormatArg::Npz => record.write_npz(path, force),
+        FormatArg::Json => MotionRecord::of(motion).write_json(path, force),
+        FormatArg::Npz => MotionRecord::of(motion).write_npz(path, force),
+        FormatArg::Glb => write_glb(motion, pipeline.hand_models(), path, force),
     }
     .with_context(|| format!("writing {}", path.display()))
 }
@@ -235,6 +243,7 @@ fn summary(motion: &Motion, path: &Path) -> ClipSummary {
             .map(|d| d.max_penetration_mm)
             .fold(0.0, f64::max),
         warnings: motion.warnings.clone(),
+        seconds: motion.timings,
     }
 }
 

@@ -60,7 +60,7 @@ fn bad_inputs_exit_non_zero_with_a_message_and_leave_no_file() {
         only(dir.path(), &keep);
     }
     let outputs: &[(&str, &str)] = &[
-        ("clip.txt", "must end in .json or .npz"),
+        ("clip.txt", "must end in .glb, .json or .npz"),
         ("no/such/dir/clip.json", "no/such/dir/clip.json"),
     ];
     for (out, message) in outputs {

@@ -1,0 +1,39 @@
+//! One 120-frame clip end to end (TrajDiff → HandDiff → ConNet → fit) with the shipped weights,
+//! with each sampler, and a drawn path (RatioNet instead of TrajDiff).
+//!
+//! `cargo bench --workspace --bench pipeline`; results in BENCHMARKS.md.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use macs::core::action::Action;
+use macs::{Pipeline, Request, SamplerChoice};
+
+fn bench_pipeline(c: &mut Criterion) {
+    let pipeline = Pipeline::load_default().unwrap();
+    let mut group = c.benchmark_group("pipeline");
+    group.sample_size(10);
+    let lift = |sampler| Request {
+        sampler,
+        seed: 1,
+        ..Request::new(2.0, Action::Lift)
+    };
+    group.bench_function("clip_120_frames_fast", |b| {
+        let request = lift(SamplerChoice::Fast);
+        b.iter(|| pipeline.synthesize(&request).unwrap())
+    });
+    group.bench_function("clip_120_frames_drawn_path_fast", |b| {
+        let request = Request {
+            trajectory: Some(vec![[-0.15, 1.05, -0.35], [0.15, 1.15, -0.35]]),
+            ..lift(SamplerChoice::Fast)
+        };
+        b.iter(|| pipeline.synthesize(&request).unwrap())
+    });
+    group.bench_function("clip_120_frames_ddpm", |b| {
+        let request = lift(SamplerChoice::Ddpm);
+        b.iter(|| pipeline.synthesize(&request).unwrap())
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench_pipeline);
+criterion_main!(benches);
