@@ -2,11 +2,12 @@
 //! arbitrary time for a game loop.
 
 use macs_core::glam::DVec3;
-use macs_core::hand::{HandParams, HandPose};
-use macs_core::metrics::{FrameContact, MetricsError, measure_frames};
+use macs_core::hand::{HandParams, HandPose, HandRegion};
+use macs_core::metrics::{FrameContact, MetricsError, RegionContacts, measure_frames};
 use macs_core::nets::{FrameContacts, FrameKeypoints};
 use macs_core::object::Object;
 use macs_core::rotation::RigidTransform;
+use macs_fit::capture::touching;
 use macs_fit::{FittedFrame, FrameDiagnostics};
 
 use crate::Request;
@@ -97,6 +98,28 @@ impl Motion {
             .map(|[l, r]| [l.as_slice(), r.as_slice()])
             .collect();
         measure_frames(&self.object, &self.object_poses, &hands)
+    }
+
+    /// The fitted hands' vertices that touch the object (within 5 mm, or inside), counted by
+    /// hand region over all frames and both hands: the measure of the capture's contact labels,
+    /// so generated and captured palm shares compare directly. `regions` gives each vertex's
+    /// region (`HandRegion::of_vertices` of the hand template). A motion has no flight flags,
+    /// so every frame counts as held.
+    pub fn region_contacts(&self, regions: &[HandRegion]) -> RegionContacts {
+        let mut counts = RegionContacts::default();
+        for (frame, pose) in self.hands.iter().zip(&self.object_poses) {
+            for vertices in &frame.vertices {
+                let touching = touching(&self.object, pose, vertices);
+                for (region, _) in regions.iter().zip(touching).filter(|(_, t)| *t) {
+                    match region {
+                        HandRegion::Palm => counts.palm += 1,
+                        HandRegion::Finger => counts.finger += 1,
+                        HandRegion::Fingertip => counts.fingertip += 1,
+                    }
+                }
+            }
+        }
+        counts
     }
 
     /// The state at `time_s` seconds (clamped into the clip), interpolated between the two

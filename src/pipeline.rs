@@ -4,9 +4,11 @@ use std::time::Instant;
 
 use macs_core::burn::tensor::Device;
 use macs_core::diffusion::{DdimOptions, DdpmOptions, Sampler};
+use macs_core::glam::DVec3;
 use macs_core::hand::HandModel;
 use macs_core::nets::{
-    ContactPredictor, HandGenerator, MotionRequest, RatioNet, TrajGenerator, path_length,
+    ContactPredictor, FrameContacts, FrameKeypoints, HandGenerator, MotionRequest, RatioNet,
+    TrajGenerator, path_length,
 };
 use macs_core::object::Object;
 use macs_core::rotation::RigidTransform;
@@ -131,16 +133,30 @@ impl Pipeline {
         let trajectory_s = clock.lap();
         let sampler = sampler(request.sampler);
         let hand_seed = derive_seed(request.seed, &[HAND_STREAM]);
-        let tracks = [object_poses.as_slice()];
-        let keypoints = self
+        // The networks see a drawn path moved into the capture's workspace (see `workspace_shift`);
+        // the hands they place around it move back with it.
+        let shift = match request.trajectory {
+            Some(_) => self.workspace_shift(&object_poses),
+            None => DVec3::ZERO,
+        };
+        let shifted: Vec<RigidTransform> = object_poses
+            .iter()
+            .map(|p| RigidTransform::new(p.rotation, p.translation + shift))
+            .collect();
+        let tracks = [shifted.as_slice()];
+        let shifted_keypoints = self
             .hands
             .sample(&tracks, &[condition], hand_seed, &sampler, &self.device)?
             .remove(0);
         let hands_s = clock.lap();
         let contacts = self
             .contacts
-            .predict(&tracks, &[&keypoints], &[condition], &self.device)?
+            .predict(&tracks, &[&shifted_keypoints], &[condition], &self.device)?
             .remove(0);
+        let keypoints: Vec<FrameKeypoints> = shifted_keypoints
+            .iter()
+            .map(|frame| frame.map(|hand| hand.map(|p| p - shift)))
+            .collect();
         let contacts_s = clock.lap();
         let hands = self.fit(&object, request, &object_poses, &keypoints, &contacts)?;
         let timings = StageTimings {
@@ -213,13 +229,24 @@ impl Pipeline {
             .collect())
     }
 
+    /// The translation that puts the mean of a drawn path's poses on the mean object position
+    /// of the capture. HandDiff and ConNet are conditioned on absolute positions, and the
+    /// capture holds the object in a small region in front of the chest (a few centimetres of
+    /// spread in depth); a path drawn elsewhere would be far outside what they were trained on,
+    /// while the hands they place are relative to the object and move with it.
+    fn workspace_shift(&self, poses: &[RigidTransform]) -> DVec3 {
+        let mean = poses.iter().map(|p| p.translation).sum::<DVec3>() / poses.len().max(1) as f64;
+        let training = self.hands.config().traj_stats.translation_mean_m;
+        DVec3::new(training[0].into(), training[1].into(), training[2].into()) - mean
+    }
+
     fn fit(
         &self,
         object: &Object,
         request: &Request,
         object_poses: &[RigidTransform],
-        keypoints: &[macs_core::nets::FrameKeypoints],
-        contacts: &[macs_core::nets::FrameContacts],
+        keypoints: &[FrameKeypoints],
+        contacts: &[FrameContacts],
     ) -> Result<Vec<macs_fit::FittedFrame>, PipelineError> {
         let targets = SequenceTargets {
             keypoints: keypoints.to_vec(),

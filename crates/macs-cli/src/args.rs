@@ -123,6 +123,11 @@ pub struct EvalArgs {
     /// The reverse process.
     #[arg(long, value_enum, default_value_t = SamplerArg::Ddpm)]
     pub sampler: SamplerArg,
+    /// Also run the whole pipeline (TrajDiff → HandDiff → ConNet → fit) per mass and action:
+    /// bone lengths, hand accelerations, palm share, m_col / m_dist / m_touch. Networks missing
+    /// from --weights are the shipped ones.
+    #[arg(long)]
+    pub cascade: bool,
     /// Also write the Markdown report here.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -185,9 +190,10 @@ pub struct TrainArgs {
     /// 2.3× faster per step here), or the paper's 2D UNet over frames × keypoints.
     #[arg(long, value_enum, default_value_t = HandArchArg::Temporal1d)]
     pub hand_arch: HandArchArg,
-    /// What the diffusion models (traj, hand) output: the noise (the paper's) or the clean
-    /// sample (smoother motion for the same training; see docs/architecture.md).
-    #[arg(long, value_enum, default_value_t = PredictArg::Noise)]
+    /// What the diffusion models (traj, hand) output: the clean sample (the default: 3–8×
+    /// less acceleration error for the same training, BENCHMARKS.md) or the noise (the
+    /// paper's Eq. 6).
+    #[arg(long, value_enum, default_value_t = PredictArg::Sample)]
     pub predict: PredictArg,
     /// Print a JSON summary instead of text.
     #[arg(long)]

@@ -20,8 +20,11 @@ use macs::core::metrics::{
 use macs::core::nets::{MotionRequest, TrajGenerator};
 use serde::Serialize;
 
+use macs::SamplerChoice;
+
 use crate::args::{EvalArgs, SamplerArg};
 use crate::clips::load_clips;
+use crate::eval_cascade::{self, CascadeRow};
 
 /// One training mass of the trajectory table.
 #[derive(Debug, Clone, Serialize)]
@@ -47,6 +50,8 @@ struct Report {
     sampler: Sampler,
     samples_per_condition: usize,
     trajectories: Vec<TrajRow>,
+    cascade: Option<Vec<CascadeRow>>,
+    cascade_networks: Vec<String>,
 }
 
 pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
@@ -138,6 +143,17 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
             acc_dist_no_mass_m_s2: acc_dist_no_mass,
         });
     }
+    let (cascade, cascade_networks) = if args.cascade {
+        let choice = match args.sampler {
+            SamplerArg::Ddpm => SamplerChoice::Ddpm,
+            SamplerArg::Fast => SamplerChoice::Fast,
+        };
+        let settings = (args.samples, args.seed, choice);
+        let (rows, sources) = eval_cascade::evaluate(&truth, &masses, &args.weights, settings)?;
+        (Some(rows), sources)
+    } else {
+        (None, Vec::new())
+    };
     let report = Report {
         data: args.data.display().to_string(),
         weights: args.weights.display().to_string(),
@@ -145,8 +161,13 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         sampler,
         samples_per_condition: args.samples,
         trajectories: rows,
+        cascade,
+        cascade_networks,
     };
-    let markdown = markdown(&report);
+    let mut markdown = markdown(&report);
+    if let Some(rows) = &report.cascade {
+        markdown.push_str(&eval_cascade::markdown(rows, &report.cascade_networks));
+    }
     print!("{markdown}");
     if let Some(path) = &args.out {
         write_atomic(path, markdown.as_bytes(), true)?;

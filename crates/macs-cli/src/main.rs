@@ -4,6 +4,7 @@ mod args;
 mod capture;
 mod clips;
 mod eval;
+mod eval_cascade;
 mod generate;
 mod hand;
 mod pack;

@@ -1,0 +1,201 @@
+//! `macs eval --cascade`: the whole pipeline per training mass against held-out ground truth:
+//! the hands' keypoints (bone lengths, accelerations), the fitted meshes' contacts (palm share,
+//! the paper's m_col, m_dist, m_touch) and the object's peak acceleration.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use anyhow::Context;
+use macs::core::action::Action;
+use macs::core::burn::tensor::Device;
+use macs::core::data::Clip;
+use macs::core::glam::DVec3;
+use macs::core::hand::HandRegion;
+use macs::core::metrics::{
+    AccelerationPool, BoneLengths, KeypointFrame, ObjectMotion, PlausibilityTally, RegionContacts,
+    counts_for_touch,
+};
+use macs::core::nets::{ContactPredictor, HandGenerator, RatioNet, TrajGenerator};
+use macs::{Motion, Pipeline, Request, SamplerChoice};
+use ndarray::Array3;
+use serde::Serialize;
+
+/// One training mass of the cascade table.
+#[derive(Debug, Clone, Serialize)]
+pub struct CascadeRow {
+    mass_kg: f64,
+    samples: usize,
+    /// Largest deviation of a bone's mean length from the dataset's, mm.
+    bone_mean_deviation_mm: f64,
+    /// Largest deviation of any bone in any frame from the dataset's range, mm.
+    bone_frame_deviation_mm: f64,
+    /// W1 between the pooled keypoint accelerations (object-relative), m/s².
+    hand_acc_dist_m_s2: f64,
+    truth_palm_share: f64,
+    generated_palm_share: f64,
+    truth_peak_acceleration_m_s2: f64,
+    generated_peak_acceleration_m_s2: f64,
+    m_col_percent: f64,
+    m_dist_mm: f64,
+    /// `None` when every clip was a throw.
+    m_touch_percent: Option<f64>,
+}
+
+/// Runs the pipeline of `weights` (each network from its folder there, the shipped one where
+/// the folder has none) for every mass of `truth`, every action, `samples` seeds from `seed`.
+pub fn evaluate(
+    truth: &[Clip],
+    masses: &[f64],
+    weights: &Path,
+    (samples, seed, sampler): (usize, u64, SamplerChoice),
+) -> anyhow::Result<(Vec<CascadeRow>, Vec<String>)> {
+    let (pipeline, sources) = load_pipeline(weights)?;
+    let regions = HandRegion::of_vertices(pipeline.hand_models()[0].template().weights());
+    let mut rows = Vec::new();
+    for &mass in masses {
+        let requests: Vec<Request> = Action::ALL
+            .into_iter()
+            .flat_map(|action| {
+                (0..samples as u64).map(move |k| Request {
+                    seed: seed + k,
+                    sampler,
+                    ..Request::new(mass, action)
+                })
+            })
+            .collect();
+        let motions = pipeline
+            .synthesize_all(&requests)
+            .into_iter()
+            .collect::<Result<Vec<Motion>, _>>()
+            .with_context(|| format!("synthesizing at {mass} kg"))?;
+        let clips: Vec<&Clip> = truth.iter().filter(|c| c.mass_kg() == mass).collect();
+        rows.push(row(mass, &clips, &motions, &regions)?);
+    }
+    Ok((rows, sources))
+}
+
+fn row(
+    mass_kg: f64,
+    truth: &[&Clip],
+    motions: &[Motion],
+    regions: &[HandRegion],
+) -> anyhow::Result<CascadeRow> {
+    let (mut truth_bones, mut our_bones) = (BoneLengths::new(), BoneLengths::new());
+    let (mut truth_acc, mut our_acc) = (AccelerationPool::new(), AccelerationPool::new());
+    let (mut truth_regions, mut our_regions) =
+        (RegionContacts::default(), RegionContacts::default());
+    let (mut truth_peak, mut our_peak) = (0.0, 0.0);
+    for clip in truth {
+        truth_bones.add_sequence(clip.keypoints())?;
+        truth_acc.add_clip(clip, KeypointFrame::ObjectRelative);
+        truth_regions = truth_regions + RegionContacts::of_clip(clip, regions)?;
+        truth_peak += ObjectMotion::of_clip(clip).peak_held_acceleration_m_s2;
+    }
+    let mut tally = PlausibilityTally::new();
+    for motion in motions {
+        let relative = object_relative_keypoints(motion);
+        our_bones.add_sequence(relative.view())?;
+        our_acc.add_keypoint_tracks(relative.view(), motion.fps)?;
+        our_regions = our_regions + motion.region_contacts(regions);
+        let centres: Vec<DVec3> = motion.object_poses.iter().map(|p| p.translation).collect();
+        let flight = vec![false; centres.len()];
+        our_peak +=
+            ObjectMotion::of_track(&centres, &flight, motion.fps)?.peak_held_acceleration_m_s2;
+        tally.add_clip(
+            &motion.measured_contacts()?,
+            counts_for_touch(motion.request.action),
+        );
+    }
+    let deviation = our_bones.deviation_from(&truth_bones)?;
+    let plausibility = tally.report()?;
+    Ok(CascadeRow {
+        mass_kg,
+        samples: motions.len(),
+        bone_mean_deviation_mm: deviation.max_mean_mm,
+        bone_frame_deviation_mm: deviation.max_frame_mm,
+        hand_acc_dist_m_s2: our_acc.hand_distance(&truth_acc)?,
+        truth_palm_share: truth_regions.palm_share(),
+        generated_palm_share: our_regions.palm_share(),
+        truth_peak_acceleration_m_s2: truth_peak / truth.len().max(1) as f64,
+        generated_peak_acceleration_m_s2: our_peak / motions.len().max(1) as f64,
+        m_col_percent: plausibility.m_col_percent,
+        m_dist_mm: plausibility.m_dist_mm,
+        m_touch_percent: plausibility.m_touch_percent,
+    })
+}
+
+/// HandDiff's keypoints of `motion` relative to the object centre, `[frame, 42, xyz]`: the
+/// frame clips store them in.
+fn object_relative_keypoints(motion: &Motion) -> Array3<f32> {
+    let frames = motion.frame_count();
+    Array3::from_shape_fn((frames, 42, 3), |(f, k, c)| {
+        let point = motion.keypoints[f][k / 21][k % 21] - motion.object_poses[f].translation;
+        point[c] as f32
+    })
+}
+
+/// The pipeline with each network from `dir/<name>/` where it has `weights.bpk`, else the
+/// shipped one; also says which came from where.
+fn load_pipeline(dir: &Path) -> anyhow::Result<(Pipeline, Vec<String>)> {
+    let device = Device::flex();
+    let mut sources = Vec::new();
+    let mut files = |name: &str| -> anyhow::Result<Option<(Vec<u8>, Vec<u8>)>> {
+        let folder = dir.join(name);
+        if !folder.join("weights.bpk").exists() {
+            sources.push(format!("{name}: shipped"));
+            return Ok(None);
+        }
+        let read = |file: &str| {
+            std::fs::read(folder.join(file)).with_context(|| format!("reading {name}/{file}"))
+        };
+        sources.push(format!("{name}: {}", folder.display()));
+        Ok(Some((read("config.json")?, read("weights.bpk")?)))
+    };
+    let trajectories = match files("traj")? {
+        Some((config, weights)) => TrajGenerator::load(&config, &weights, &device)?,
+        None => macs::weights::trajectory_generator(&device)?,
+    };
+    let hands = match files("hand")? {
+        Some((config, weights)) => HandGenerator::load(&config, &weights, &device)?,
+        None => macs::weights::hand_generator(&device)?,
+    };
+    let contacts = match files("contact")? {
+        Some((config, weights)) => ContactPredictor::load(&config, &weights, &device)?,
+        None => macs::weights::contact_predictor(&device)?,
+    };
+    let timing: RatioNet = macs::weights::ratio_net(&device)?;
+    let pipeline = Pipeline::new(trajectories, hands, contacts, timing, device)?;
+    Ok((pipeline, sources))
+}
+
+/// The cascade table in Markdown.
+pub fn markdown(rows: &[CascadeRow], sources: &[String]) -> String {
+    let mut text = String::from("\n## The whole cascade per training mass\n\n");
+    let _ = writeln!(text, "Networks: {}.\n", sources.join(", "));
+    text.push_str(
+        "| mass (kg) | clips | bone dev. mean / any frame (mm) | hand acc. dist (m/s²) \
+         | palm share GT | palm share ours | peak obj. acc. GT | ours (m/s²) | m_col % | m_dist mm \
+         | m_touch % |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for r in rows {
+        let touch = r
+            .m_touch_percent
+            .map_or_else(|| "–".to_owned(), |t| format!("{t:.1}"));
+        let _ = writeln!(
+            text,
+            "| {} | {} | {:.1} / {:.1} | {:.2} | {:.3} | {:.3} | {:.2} | {:.2} | {:.1} | {:.2} | {touch} |",
+            r.mass_kg,
+            r.samples,
+            r.bone_mean_deviation_mm,
+            r.bone_frame_deviation_mm,
+            r.hand_acc_dist_m_s2,
+            r.truth_palm_share,
+            r.generated_palm_share,
+            r.truth_peak_acceleration_m_s2,
+            r.generated_peak_acceleration_m_s2,
+            r.m_col_percent,
+            r.m_dist_mm,
+        );
+    }
+    text
+}

@@ -1,0 +1,163 @@
+//! The whole cascade with the shipped weights: every action at a light and a heavy mass, and a
+//! drawn path at both masses.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::sync::OnceLock;
+
+use macs::core::action::Action;
+use macs::core::glam::DVec3;
+use macs::core::metrics::{ObjectMotion, counts_for_touch};
+use macs::{Motion, Pipeline, Request};
+
+fn pipeline() -> &'static Pipeline {
+    static PIPELINE: OnceLock<Pipeline> = OnceLock::new();
+    PIPELINE.get_or_init(|| Pipeline::load_default().unwrap())
+}
+
+#[test]
+fn a_pipeline_is_shared_across_threads() {
+    fn shareable<T: Send + Sync>() {}
+    shareable::<Pipeline>();
+    shareable::<Motion>();
+}
+
+fn peak_acceleration(motion: &Motion) -> f64 {
+    let centres: Vec<DVec3> = motion.object_poses.iter().map(|p| p.translation).collect();
+    let flight = vec![false; centres.len()];
+    ObjectMotion::of_track(&centres, &flight, motion.fps)
+        .unwrap()
+        .peak_held_acceleration_m_s2
+}
+
+#[test]
+fn every_action_at_a_light_and_a_heavy_mass_is_finite_in_contact_and_mass_ordered() {
+    let masses = [0.2, 5.0];
+    let requests: Vec<Request> = masses
+        .iter()
+        .flat_map(|&mass| {
+            Action::ALL.into_iter().map(move |action| Request {
+                seed: 11,
+                ..Request::new(mass, action)
+            })
+        })
+        .collect();
+    let motions: Vec<Motion> = pipeline()
+        .synthesize_all(&requests)
+        .into_iter()
+        .map(Result::unwrap)
+        .collect();
+    let mut peak = [0.0; 2];
+    for (request, motion) in requests.iter().zip(&motions) {
+        let label = format!("{} kg {}", request.mass_kg, request.action);
+        assert_eq!(motion.frame_count(), 120, "{label}");
+        let finite = motion
+            .object_poses
+            .iter()
+            .all(|p| p.translation.is_finite())
+            && motion.hands.iter().all(|f| {
+                f.vertices.iter().flatten().all(|v| v.is_finite())
+                    && f.params.iter().all(|p| p.translation.is_finite())
+            });
+        assert!(finite, "{label}");
+        let contacts = motion.measured_contacts().unwrap();
+        if counts_for_touch(request.action) {
+            let touching = contacts.iter().filter(|c| c.touches()).count();
+            let share = touching as f64 / contacts.len() as f64;
+            assert!(
+                share > 0.8,
+                "{label}: the hands touch the object in {share:.2} of the frames"
+            );
+        }
+        peak[usize::from(request.mass_kg > 1.0)] += peak_acceleration(motion);
+    }
+    assert!(
+        peak[1] < peak[0],
+        "mean peak object acceleration: 0.2 kg {:.1}, 5 kg {:.1} m/s² (summed over actions)",
+        peak[0],
+        peak[1]
+    );
+}
+
+#[test]
+fn a_drawn_s_curve_keeps_its_path_and_takes_the_timing_of_its_mass() {
+    // An S in the frontal plane, 40 cm wide, in front of the chest.
+    let path: Vec<[f64; 3]> = (0..=40)
+        .map(|i| {
+            let s = f64::from(i) / 40.0;
+            [
+                0.4 * s - 0.2,
+                1.1 + 0.08 * (2.0 * std::f64::consts::PI * s).sin(),
+                -0.35,
+            ]
+        })
+        .collect();
+    let drawn = |mass_kg: f64| {
+        let request = Request {
+            trajectory: Some(path.clone()),
+            seed: 3,
+            ..Request::new(mass_kg, Action::Move)
+        };
+        pipeline().synthesize(&request).unwrap()
+    };
+    let (light, heavy) = (drawn(0.2), drawn(5.0));
+    let distance_to_path = |p: DVec3| {
+        path.windows(2)
+            .map(|w| {
+                let (a, b) = (DVec3::from(w[0]), DVec3::from(w[1]));
+                let t = ((p - a).dot(b - a) / (b - a).length_squared()).clamp(0.0, 1.0);
+                (a + (b - a) * t).distance(p)
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    for motion in [&light, &heavy] {
+        for pose in &motion.object_poses {
+            assert!(
+                distance_to_path(pose.translation) < 2e-3,
+                "{:?}",
+                pose.translation
+            );
+        }
+        let end = motion.object_poses.last().unwrap().translation;
+        assert!(
+            end.distance(DVec3::from(path[40])) < 0.01,
+            "ends at {end:?}"
+        );
+    }
+    // Same path, other timing: the heavy object has covered less of it a third of the way in.
+    let covered = |motion: &Motion| {
+        motion.object_poses[..40]
+            .windows(2)
+            .map(|w| w[0].translation.distance(w[1].translation))
+            .sum::<f64>()
+    };
+    assert!(
+        covered(&heavy) < covered(&light),
+        "after 40 frames: 5 kg {:.3} m, 0.2 kg {:.3} m",
+        covered(&heavy),
+        covered(&light)
+    );
+}
+
+#[test]
+fn a_drawn_path_moved_elsewhere_takes_its_hands_along() {
+    let path = vec![[-0.1, 1.05, -0.35], [0.1, 1.15, -0.3]];
+    let offset = DVec3::new(1.5, -0.4, 2.0);
+    let moved: Vec<[f64; 3]> = path
+        .iter()
+        .map(|p| (DVec3::from(*p) + offset).to_array())
+        .collect();
+    let drawn = |trajectory: Vec<[f64; 3]>| {
+        let request = Request {
+            trajectory: Some(trajectory),
+            seed: 8,
+            ..Request::new(1.0, Action::Move)
+        };
+        pipeline().synthesize(&request).unwrap()
+    };
+    let (here, there) = (drawn(path), drawn(moved));
+    for (a, b) in here.keypoints.iter().zip(&there.keypoints) {
+        for (p, q) in a.iter().flatten().zip(b.iter().flatten()) {
+            assert!((*q - *p - offset).length() < 1e-4, "{p:?} vs {q:?}");
+        }
+    }
+}
