@@ -161,3 +161,50 @@ fn a_drawn_path_moved_elsewhere_takes_its_hands_along() {
         }
     }
 }
+
+#[test]
+fn unseen_objects_from_shapes_and_mesh_files_are_held_and_smoothed() {
+    use macs::ObjectShape;
+    use macs::core::export::mesh_to_obj;
+    use macs::core::object::Object;
+
+    // A cylinder written out as OBJ and read back as a user's mesh.
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = dir.path().join("can.obj");
+    let can = Object::cylinder(0.07, 0.2, 1.0).unwrap();
+    let obj = mesh_to_obj(can.mesh().positions(), can.mesh().triangles());
+    std::fs::write(&mesh, obj).unwrap();
+    let right = &pipeline().hand_models()[1];
+    for object in [ObjectShape::Box, ObjectShape::Mesh(mesh)] {
+        let request = Request {
+            object: object.clone(),
+            seed: 4,
+            ..Request::new(1.5, Action::Lift)
+        };
+        let motion = pipeline().synthesize(&request).unwrap();
+        let contacts = motion.measured_contacts().unwrap();
+        let touching = contacts.iter().filter(|c| c.touches()).count();
+        assert!(
+            touching * 2 > contacts.len(),
+            "{object:?}: {touching} touching frames"
+        );
+        // The paper's temporal smoothing for objects it was not trained on: the stored meshes
+        // are no longer exactly the posed model of each frame.
+        let frame = &motion.hands[60];
+        let posed = right.pose(&frame.params[1]).vertices();
+        let moved = frame.vertices[1]
+            .iter()
+            .zip(&posed)
+            .map(|(a, b)| a.distance(*b))
+            .fold(0.0, f64::max);
+        assert!(moved > 1e-6, "{object:?}: no smoothing");
+        assert_eq!(
+            motion.object.name(),
+            if matches!(object, ObjectShape::Box) {
+                "cuboid"
+            } else {
+                "can"
+            }
+        );
+    }
+}
