@@ -195,6 +195,10 @@ pub struct TrainArgs {
     /// paper's Eq. 6).
     #[arg(long, value_enum, default_value_t = PredictArg::Sample)]
     pub predict: PredictArg,
+    /// What the temporal convolutions of traj and hand see beyond a clip's ends: zeros (the
+    /// shipped networks) or the edge frame repeated.
+    #[arg(long, value_enum, default_value_t = PaddingArg::Zeros)]
+    pub frame_padding: PaddingArg,
     /// Print a JSON summary instead of text.
     #[arg(long)]
     pub json: bool,
@@ -207,6 +211,15 @@ pub enum PredictArg {
     Noise,
     /// The clean sample x₀.
     Sample,
+}
+
+/// The padding of the temporal convolutions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum PaddingArg {
+    /// One zero frame each side.
+    Zeros,
+    /// The first and last frame repeated.
+    Edge,
 }
 
 /// A network on the command line.

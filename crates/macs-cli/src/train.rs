@@ -8,13 +8,13 @@ use macs::core::burn::tensor::Device;
 use macs::core::data::Split;
 use macs::core::diffusion::Prediction;
 use macs::core::nets::{
-    ConNetConfig, ContactDataStats, ContactTraining, HandArchitecture, HandDataStats,
+    ConNetConfig, ContactDataStats, ContactTraining, FramePadding, HandArchitecture, HandDataStats,
     HandDiffConfig, HandLossWeights, HandTraining, RatioNetConfig, RatioTraining, Trainable,
     TrajDataStats, TrajDiffConfig, TrajLossWeights, TrajTraining,
 };
 use macs::core::training::{LossLog, RunSettings, RunSummary, StepReport, train};
 
-use crate::args::{DeviceArg, HandArchArg, ModelArg, PredictArg, TrainArgs};
+use crate::args::{DeviceArg, HandArchArg, ModelArg, PaddingArg, PredictArg, TrainArgs};
 use crate::clips::load_clips;
 use crate::plot::plot_losses;
 
@@ -103,6 +103,10 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
         PredictArg::Noise => Prediction::Noise,
         PredictArg::Sample => Prediction::Sample,
     };
+    let frame_padding = match args.frame_padding {
+        PaddingArg::Zeros => FramePadding::Zeros,
+        PaddingArg::Edge => FramePadding::Edge,
+    };
     let mut summaries = Vec::new();
     for network in networks {
         let settings = settings(args, network);
@@ -111,7 +115,8 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
                 let config = TrajDiffConfig::new(Default::default())
                     .with_seed(args.seed)
                     .with_mass_conditioned(!args.no_mass)
-                    .with_prediction(prediction);
+                    .with_prediction(prediction)
+                    .with_frame_padding(frame_padding);
                 let task = TrajTraining::new(config, TrajLossWeights::new(), clips.clone())?;
                 run_task(&task, &settings, args, &device)?
             }
@@ -124,7 +129,8 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
                     .with_architecture(architecture)
                     .with_seed(args.seed)
                     .with_mass_conditioned(!args.no_mass)
-                    .with_prediction(prediction);
+                    .with_prediction(prediction)
+                    .with_frame_padding(frame_padding);
                 let task = HandTraining::new(config, HandLossWeights::new(), clips.clone())?;
                 run_task(&task, &settings, args, &device)?
             }

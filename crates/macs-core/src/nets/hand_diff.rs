@@ -30,8 +30,8 @@ use burn::tensor::{Device, Tensor};
 use serde::{Deserialize, Serialize};
 
 use super::{
-    HAND_CHANNELS, HandDataStats, TRAJ_CHANNELS, TrajDataStats, UNet1d, UNet1dConfig, UNet2d,
-    UNet2dConfig,
+    FramePadding, HAND_CHANNELS, HandDataStats, TRAJ_CHANNELS, TrajDataStats, UNet1d, UNet1dConfig,
+    UNet2d, UNet2dConfig,
 };
 use crate::data::TWO_HAND_KEYPOINTS;
 use crate::diffusion::{DiffusionError, NoiseSchedule, Prediction, without_mass};
@@ -117,6 +117,10 @@ pub struct HandDiffConfig {
     /// Whether the network outputs ε̂ (the paper's) or x̂₀; see [`Prediction`].
     #[config(default = "Prediction::Noise")]
     pub prediction: Prediction,
+    /// What the temporal network's convolutions see beyond the clip's ends (the 2D network
+    /// always pads with zeros).
+    #[config(default = "FramePadding::Zeros")]
+    pub frame_padding: FramePadding,
 }
 
 /// HandDiff's denoiser: ε_θ(x_t, t, Φ, c), or x̂₀ when trained with [`Prediction::Sample`].
@@ -159,6 +163,7 @@ impl HandDiffConfig {
             .with_base_channels(base_channels)
             .with_norm_groups(self.norm_groups)
             .with_seed(self.seed)
+            .with_frame_padding(self.frame_padding)
     }
 
     /// The linear β schedule (1e-4 … 0.02) over `diffusion_steps`, the paper's.

@@ -79,7 +79,7 @@ pub use ratio_data::{
 pub use ratio_loss::{RatioLoss, RatioLossValues, ratio_loss};
 pub use ratio_net::{RatioNet, RatioNetConfig};
 pub use ratio_train::{RatioTraining, ratio_train_step};
-pub use residual1d::ResidualBlock1d;
+pub use residual1d::{FramePadding, ResidualBlock1d};
 pub use residual2d::ResidualBlock2d;
 pub use trainable::Trainable;
 pub use traj_data::{MIN_SCALE_M, TRAJ_CHANNELS, TrajBatch, TrajDataStats, trajectory_batch};

@@ -6,7 +6,7 @@ use burn::config::Config;
 use burn::module::Module;
 use burn::tensor::{Device, Tensor};
 
-use super::{TRAJ_CHANNELS, TrajDataStats, UNet1d, UNet1dConfig};
+use super::{FramePadding, TRAJ_CHANNELS, TrajDataStats, UNet1d, UNet1dConfig};
 use crate::diffusion::{DiffusionError, NoiseSchedule, Prediction, without_mass};
 
 /// Everything that defines a TrajDiff model besides its weights: the network size, the
@@ -37,6 +37,9 @@ pub struct TrajDiffConfig {
     /// Whether the network outputs ε̂ (the paper's) or x̂₀; see [`Prediction`].
     #[config(default = "Prediction::Noise")]
     pub prediction: Prediction,
+    /// What the convolutions see beyond the clip's ends.
+    #[config(default = "FramePadding::Zeros")]
+    pub frame_padding: FramePadding,
 }
 
 /// TrajDiff's denoiser: ε_θ(x_t, t, c), or x̂₀ when trained with [`Prediction::Sample`].
@@ -53,6 +56,7 @@ impl TrajDiffConfig {
             .with_base_channels(self.base_channels)
             .with_norm_groups(self.norm_groups)
             .with_seed(self.seed)
+            .with_frame_padding(self.frame_padding)
     }
 
     /// The linear β schedule (1e-4 … 0.02) over `diffusion_steps`, the paper's.
@@ -154,7 +158,7 @@ mod tests {
         assert_eq!(back.schedule().unwrap().steps(), 50);
         // Every field is required: a config from another version is refused, not guessed.
         let mut old = serde_json::to_value(&config).unwrap();
-        old.as_object_mut().unwrap().remove("prediction");
+        old.as_object_mut().unwrap().remove("frame_padding");
         assert!(serde_json::from_value::<TrajDiffConfig>(old).is_err());
     }
 

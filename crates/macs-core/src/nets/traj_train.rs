@@ -199,12 +199,12 @@ mod tests {
     use burn::optim::AdamConfig;
 
     use super::super::test_support::tiny_clips;
-    use super::super::{TrajDataStats, TrajDiffConfig, trajectory_batch};
+    use super::super::{FramePadding, TrajDataStats, TrajDiffConfig, trajectory_batch};
     use super::*;
     use crate::diffusion::BetaSchedule;
 
     #[test]
-    fn a_tiny_model_overfits_four_trajectories_in_both_parameterisations() {
+    fn a_tiny_model_overfits_four_trajectories_in_both_parameterisations_and_paddings() {
         let device = Device::flex().autodiff();
         let clips = tiny_clips(4, 16);
         let stats = TrajDataStats::from_clips(&clips).unwrap();
@@ -221,7 +221,13 @@ mod tests {
         };
         let schedule = NoiseSchedule::new(kind, config.diffusion_steps).unwrap();
         let batch = trajectory_batch(&clips, &stats, &device).unwrap();
-        for prediction in [Prediction::Noise, Prediction::Sample] {
+        let cases = [
+            (Prediction::Noise, FramePadding::Zeros),
+            (Prediction::Sample, FramePadding::Zeros),
+            (Prediction::Sample, FramePadding::Edge),
+        ];
+        for (prediction, padding) in cases {
+            let config = config.clone().with_frame_padding(padding);
             let (mut model, mut optimizer) = (config.init(&device), AdamConfig::new().init());
             let (mut noise, weights) = (NoiseSource::new(3), TrajLossWeights::new());
             let mut totals = Vec::new();

@@ -43,7 +43,7 @@ use burn::tensor::activation::silu;
 use burn::tensor::{Device, Tensor};
 
 use super::embedding::StepConditionEmbedding;
-use super::residual1d::{ResidualBlock1d, conv3};
+use super::residual1d::{FramePadding, ResidualBlock1d, conv_frames, conv3};
 use super::seeded::SeededInit;
 use super::upsample::upsample_to;
 
@@ -63,6 +63,9 @@ pub struct UNet1dConfig {
     /// Seed of the initial weights: one config gives one network.
     #[config(default = 0)]
     pub seed: u64,
+    /// What the convolutions see beyond the clip's ends.
+    #[config(default = "FramePadding::Zeros")]
+    pub frame_padding: FramePadding,
 }
 
 /// The 1D UNet; see the module docs for its layout.
@@ -81,6 +84,7 @@ pub struct UNet1d {
     up0: ResidualBlock1d,
     out_norm: GroupNorm,
     output: Conv1d,
+    edge_padding: bool,
 }
 
 impl UNet1dConfig {
@@ -94,22 +98,25 @@ impl UNet1dConfig {
         let c = self.base_channels;
         let (g, e) = (self.norm_groups, 4 * c);
         let mut init = SeededInit::new(self.seed);
-        let block = |i, o, init: &mut SeededInit| ResidualBlock1d::new(i, o, e, g, init, device);
-        let down = |i: usize, o: usize| conv3(i, o).with_stride(2);
+        let p = self.frame_padding;
+        let block =
+            |i, o, init: &mut SeededInit| ResidualBlock1d::new((i, o), e, g, p, init, device);
+        let down = |i: usize, o: usize| conv3(i, o, p).with_stride(2);
         UNet1d {
             embedding: StepConditionEmbedding::new(c, e, &mut init, device),
-            input: init.conv1d(&conv3(self.channels_in, c), device),
+            input: init.conv1d(&conv3(self.channels_in, c, p), device),
             level0: block(c, c, &mut init),
             down0: init.conv1d(&down(c, c), device),
             level1: block(c, 2 * c, &mut init),
             down1: init.conv1d(&down(2 * c, 2 * c), device),
             middle: block(2 * c, 2 * c, &mut init),
-            up_conv1: init.conv1d(&conv3(2 * c, 2 * c), device),
+            up_conv1: init.conv1d(&conv3(2 * c, 2 * c, p), device),
             up1: block(4 * c, 2 * c, &mut init),
-            up_conv0: init.conv1d(&conv3(2 * c, c), device),
+            up_conv0: init.conv1d(&conv3(2 * c, c, p), device),
             up0: block(2 * c, c, &mut init),
             out_norm: GroupNormConfig::new(g, c).init(device),
-            output: init.conv1d(&conv3(c, self.channels_out), device),
+            output: init.conv1d(&conv3(c, self.channels_out, p), device),
+            edge_padding: p == FramePadding::Edge,
         }
     }
 
@@ -142,20 +149,22 @@ impl UNet1d {
     /// Maps `x` `[batch, channels_in, frames]` at the 0-based steps `t` (one per item) under
     /// the conditions `[batch, 7]` to `[batch, channels_out, frames]`.
     pub fn forward(&self, x: Tensor<3>, t: &[usize], condition: Tensor<2>) -> Tensor<3> {
+        let edge = self.edge_padding;
+        let conv = |conv: &Conv1d, x| conv_frames(conv, x, edge);
         let e = self.embedding.forward(t, condition); // [batch, 4C]
-        let h = self.input.forward(x); // [batch, C, L]
+        let h = conv(&self.input, x); // [batch, C, L]
         let skip0 = self.level0.forward(h, e.clone()); // [batch, C, L]
-        let h = self.down0.forward(skip0.clone()); // [batch, C, L/2]
+        let h = conv(&self.down0, skip0.clone()); // [batch, C, L/2]
         let skip1 = self.level1.forward(h, e.clone()); // [batch, 2C, L/2]
-        let h = self.down1.forward(skip1.clone()); // [batch, 2C, L/4]
+        let h = conv(&self.down1, skip1.clone()); // [batch, 2C, L/4]
         let h = self.middle.forward(h, e.clone()); // [batch, 2C, L/4]
-        let h = self.up_conv1.forward(upsample_to(h, &skip1)); // [batch, 2C, L/2]
+        let h = conv(&self.up_conv1, upsample_to(h, &skip1)); // [batch, 2C, L/2]
         let h = Tensor::cat(vec![h, skip1], 1); // [batch, 4C, L/2]
         let h = self.up1.forward(h, e.clone()); // [batch, 2C, L/2]
-        let h = self.up_conv0.forward(upsample_to(h, &skip0)); // [batch, C, L]
+        let h = conv(&self.up_conv0, upsample_to(h, &skip0)); // [batch, C, L]
         let h = Tensor::cat(vec![h, skip0], 1); // [batch, 2C, L]
         let h = self.up0.forward(h, e); // [batch, C, L]
-        self.output.forward(silu(self.out_norm.forward(h))) // [batch, channels_out, L]
+        conv(&self.output, silu(self.out_norm.forward(h))) // [batch, channels_out, L]
     }
 }
 
@@ -223,5 +232,38 @@ mod tests {
         let default = UNet1dConfig::new(21, 21);
         assert_eq!(default.conv_macs(120), 36_111_360);
         assert_eq!(default.init(&device).num_params(), 793_621);
+        let edge = default.with_frame_padding(FramePadding::Edge).init(&device);
+        assert_eq!(edge.num_params(), 793_621, "padding adds no weights");
+    }
+
+    #[test]
+    fn edge_padding_keeps_a_motionless_input_motionless_up_to_the_ends() {
+        // A clip that does not change over time has nothing at its ends that differs from its
+        // middle — unless the padding invents it. Edge padding must keep every output frame
+        // equal; zero padding makes the ends differ.
+        let device = Device::flex();
+        let spread = |padding| {
+            let model = UNet1dConfig::new(4, 4)
+                .with_base_channels(8)
+                .with_frame_padding(padding)
+                .init(&device);
+            let x = Tensor::<1>::from_floats([0.7, -1.2, 0.3, 2.0], &device)
+                .reshape([1, 4, 1])
+                .repeat_dim(2, 12); // [1, 4, 12]
+            let c = condition_tensor(&[condition_vector(1.0, None).unwrap()], &device);
+            let y = model.forward(x, &[20], c); // [1, 4, 12]
+            let first = y.clone().narrow(2, 0, 1);
+            (y - first).abs().max().into_scalar::<f32>()
+        };
+        assert!(
+            spread(FramePadding::Edge) < 1e-5,
+            "{}",
+            spread(FramePadding::Edge)
+        );
+        assert!(
+            spread(FramePadding::Zeros) > 1e-3,
+            "{}",
+            spread(FramePadding::Zeros)
+        );
     }
 }
