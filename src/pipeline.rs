@@ -14,6 +14,7 @@ use macs_core::object::Object;
 use macs_core::rotation::RigidTransform;
 use macs_core::seed::derive_seed;
 use macs_fit::{FitConfig, SequenceTargets, fit_sequence};
+use rayon::prelude::*;
 
 use crate::{Motion, PipelineError, Request, SamplerChoice, StageTimings, weights};
 
@@ -181,7 +182,6 @@ impl Pipeline {
     /// Synthesizes many clips on all cores; each result is exactly what [`Pipeline::synthesize`]
     /// gives for its request, in the order of `requests`.
     pub fn synthesize_all(&self, requests: &[Request]) -> Vec<Result<Motion, PipelineError>> {
-        use rayon::prelude::*;
         requests.par_iter().map(|r| self.synthesize(r)).collect()
     }
 
