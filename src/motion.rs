@@ -3,7 +3,9 @@
 
 use macs_core::glam::DVec3;
 use macs_core::hand::{HandParams, HandPose, HandRegion};
-use macs_core::metrics::{FrameContact, MetricsError, RegionContacts, measure_frames};
+use macs_core::metrics::{
+    FrameContact, MetricsError, ObjectMotion, RegionContacts, measure_frames,
+};
 use macs_core::nets::{FrameContacts, FrameKeypoints};
 use macs_core::object::Object;
 use macs_core::rotation::RigidTransform;
@@ -98,6 +100,17 @@ impl Motion {
             .map(|[l, r]| [l.as_slice(), r.as_slice()])
             .collect();
         measure_frames(&self.object, &self.object_poses, &hands)
+    }
+
+    /// The object's peak speed and acceleration over the clip. A motion has no flight flags,
+    /// so every frame counts, as the evaluation measures generated trajectories.
+    ///
+    /// # Errors
+    ///
+    /// [`MetricsError`] for a clip too short to differentiate or a non-finite pose.
+    pub fn object_motion(&self) -> Result<ObjectMotion, MetricsError> {
+        let centres: Vec<DVec3> = self.object_poses.iter().map(|p| p.translation).collect();
+        ObjectMotion::of_track(&centres, &vec![false; centres.len()], self.fps)
     }
 
     /// The fitted hands' vertices that touch the object (within 5 mm, or inside), counted by

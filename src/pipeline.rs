@@ -126,13 +126,13 @@ impl Pipeline {
             mass_kg,
             action: Some(request.action),
         };
+        let sampler = sampler(request.sampler);
         let mut clock = Stopwatch::start();
         let object_poses = match &request.trajectory {
             Some(path) => self.timed_path(path, mass_kg)?,
-            None => self.sampled_trajectory(condition, request)?,
+            None => self.sampled_trajectory(condition, request.seed, &sampler)?,
         };
         let trajectory_s = clock.lap();
-        let sampler = sampler(request.sampler);
         let hand_seed = derive_seed(request.seed, &[HAND_STREAM]);
         // The networks see a drawn path moved into the capture's workspace (see `workspace_shift`);
         // the hands they place around it move back with it.
@@ -188,13 +188,13 @@ impl Pipeline {
     fn sampled_trajectory(
         &self,
         condition: MotionRequest,
-        request: &Request,
+        seed: u64,
+        sampler: &Sampler,
     ) -> Result<Vec<RigidTransform>, PipelineError> {
-        let seed = derive_seed(request.seed, &[TRAJECTORY_STREAM]);
-        let sampler = sampler(request.sampler);
+        let seed = derive_seed(seed, &[TRAJECTORY_STREAM]);
         let sample =
             self.trajectories
-                .sample(&[condition], self.frames(), seed, &sampler, &self.device)?;
+                .sample(&[condition], self.frames(), seed, sampler, &self.device)?;
         Ok(self.trajectories.poses(sample)?.remove(0))
     }
 

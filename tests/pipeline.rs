@@ -6,7 +6,7 @@ use std::sync::OnceLock;
 
 use macs::core::action::Action;
 use macs::core::glam::DVec3;
-use macs::core::metrics::{ObjectMotion, counts_for_touch};
+use macs::core::metrics::counts_for_touch;
 use macs::{Motion, Pipeline, Request};
 
 fn pipeline() -> &'static Pipeline {
@@ -19,14 +19,6 @@ fn a_pipeline_is_shared_across_threads() {
     fn shareable<T: Send + Sync>() {}
     shareable::<Pipeline>();
     shareable::<Motion>();
-}
-
-fn peak_acceleration(motion: &Motion) -> f64 {
-    let centres: Vec<DVec3> = motion.object_poses.iter().map(|p| p.translation).collect();
-    let flight = vec![false; centres.len()];
-    ObjectMotion::of_track(&centres, &flight, motion.fps)
-        .unwrap()
-        .peak_held_acceleration_m_s2
 }
 
 #[test]
@@ -68,7 +60,8 @@ fn every_action_at_a_light_and_a_heavy_mass_is_finite_in_contact_and_mass_ordere
                 "{label}: the hands touch the object in {share:.2} of the frames"
             );
         }
-        peak[usize::from(request.mass_kg > 1.0)] += peak_acceleration(motion);
+        peak[usize::from(request.mass_kg > 1.0)] +=
+            motion.object_motion().unwrap().peak_held_acceleration_m_s2;
     }
     assert!(
         peak[1] < peak[0],

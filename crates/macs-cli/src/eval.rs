@@ -25,6 +25,7 @@ use macs::SamplerChoice;
 use crate::args::{EvalArgs, SamplerArg};
 use crate::clips::load_clips;
 use crate::eval_cascade::{self, CascadeRow};
+use crate::network_files::read_network;
 
 /// One training mass of the trajectory table.
 #[derive(Debug, Clone, Serialize)]
@@ -62,15 +63,11 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         SamplerArg::Fast => Sampler::Ddim(DdimOptions::default()),
     };
     let load = |name: &str| -> anyhow::Result<Option<TrajGenerator>> {
-        let dir = args.weights.join(name);
-        if !dir.join("weights.bpk").exists() {
+        let Some((config, weights)) = read_network(&args.weights, name)? else {
             return Ok(None);
-        }
-        let read = |file: &str| {
-            std::fs::read(dir.join(file)).with_context(|| format!("reading {name}/{file}"))
         };
-        let generator = TrajGenerator::load(&read("config.json")?, &read("weights.bpk")?, &device)
-            .with_context(|| format!("loading {}", dir.display()))?;
+        let generator = TrajGenerator::load(&config, &weights, &device)
+            .with_context(|| format!("loading {}", args.weights.join(name).display()))?;
         Ok(Some(generator))
     };
     let Some(traj) = load("traj")? else {

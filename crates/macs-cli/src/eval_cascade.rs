@@ -8,9 +8,8 @@ use std::path::Path;
 use anyhow::Context;
 use macs::core::action::Action;
 use macs::core::burn::tensor::Device;
-use macs::core::data::Clip;
-use macs::core::glam::DVec3;
-use macs::core::hand::HandRegion;
+use macs::core::data::{Clip, TWO_HAND_KEYPOINTS};
+use macs::core::hand::{HandRegion, KEYPOINT_COUNT};
 use macs::core::metrics::{
     AccelerationPool, BoneLengths, KeypointFrame, ObjectMotion, PlausibilityTally, RegionContacts,
     counts_for_touch,
@@ -19,6 +18,8 @@ use macs::core::nets::{ContactPredictor, HandGenerator, RatioNet, TrajGenerator}
 use macs::{Motion, Pipeline, Request, SamplerChoice};
 use ndarray::Array3;
 use serde::Serialize;
+
+use crate::network_files::read_network;
 
 /// One training mass of the cascade table.
 #[derive(Debug, Clone, Serialize)]
@@ -97,10 +98,7 @@ fn row(
         our_bones.add_sequence(relative.view())?;
         our_acc.add_keypoint_tracks(relative.view(), motion.fps)?;
         our_regions = our_regions + motion.region_contacts(regions);
-        let centres: Vec<DVec3> = motion.object_poses.iter().map(|p| p.translation).collect();
-        let flight = vec![false; centres.len()];
-        our_peak +=
-            ObjectMotion::of_track(&centres, &flight, motion.fps)?.peak_held_acceleration_m_s2;
+        our_peak += motion.object_motion()?.peak_held_acceleration_m_s2;
         tally.add_clip(
             &motion.measured_contacts()?,
             counts_for_touch(motion.request.action),
@@ -128,8 +126,9 @@ fn row(
 /// frame clips store them in.
 fn object_relative_keypoints(motion: &Motion) -> Array3<f32> {
     let frames = motion.frame_count();
-    Array3::from_shape_fn((frames, 42, 3), |(f, k, c)| {
-        let point = motion.keypoints[f][k / 21][k % 21] - motion.object_poses[f].translation;
+    Array3::from_shape_fn((frames, TWO_HAND_KEYPOINTS, 3), |(f, k, c)| {
+        let (side, joint) = (k / KEYPOINT_COUNT, k % KEYPOINT_COUNT);
+        let point = motion.keypoints[f][side][joint] - motion.object_poses[f].translation;
         point[c] as f32
     })
 }
@@ -140,16 +139,12 @@ fn load_pipeline(dir: &Path) -> anyhow::Result<(Pipeline, Vec<String>)> {
     let device = Device::flex();
     let mut sources = Vec::new();
     let mut files = |name: &str| -> anyhow::Result<Option<(Vec<u8>, Vec<u8>)>> {
-        let folder = dir.join(name);
-        if !folder.join("weights.bpk").exists() {
-            sources.push(format!("{name}: shipped"));
-            return Ok(None);
-        }
-        let read = |file: &str| {
-            std::fs::read(folder.join(file)).with_context(|| format!("reading {name}/{file}"))
-        };
-        sources.push(format!("{name}: {}", folder.display()));
-        Ok(Some((read("config.json")?, read("weights.bpk")?)))
+        let files = read_network(dir, name)?;
+        sources.push(match files {
+            Some(_) => format!("{name}: {}", dir.join(name).display()),
+            None => format!("{name}: shipped"),
+        });
+        Ok(files)
     };
     let trajectories = match files("traj")? {
         Some((config, weights)) => TrajGenerator::load(&config, &weights, &device)?,

@@ -7,6 +7,7 @@ mod eval;
 mod eval_cascade;
 mod generate;
 mod hand;
+mod network_files;
 mod pack;
 mod plot;
 mod train;

@@ -3,12 +3,12 @@
 
 use burn::tensor::{Device, Tensor, TensorData};
 
+use super::traj_generate::request_conditions;
 use super::weights::{load_weights, parse_config};
 use super::{
     ConNet, ConNetConfig, FrameKeypoints, KEYPOINT_CHANNELS, MotionRequest, NetError,
     frame_probabilities, trajectory_from_poses,
 };
-use crate::diffusion::{CONDITION_DIM, condition_tensor, condition_vector};
 use crate::hand::KEYPOINT_COUNT;
 use crate::rotation::RigidTransform;
 
@@ -101,14 +101,10 @@ impl ContactPredictor {
         }
         let shape = [requests.len(), KEYPOINT_CHANNELS, frames];
         let keypoints_m: Tensor<3> = Tensor::from_data(TensorData::new(values, shape), device);
-        let rows = requests
-            .iter()
-            .map(|r| condition_vector(r.mass_kg, r.action))
-            .collect::<Result<Vec<[f32; CONDITION_DIM]>, _>>()?;
         let probabilities = self.model.probabilities(
             stats.normalise_keypoints(keypoints_m), // [batch, 126, frames]
             trajectory,                             // [batch, 21, frames]
-            condition_tensor(&rows, device),        // [batch, 7]
+            request_conditions(requests, device)?,  // [batch, 7]
         ); // [batch, 2V, frames]
         frame_probabilities(probabilities)
     }

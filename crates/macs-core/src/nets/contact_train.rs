@@ -9,6 +9,7 @@ use burn::tensor::Device;
 
 use super::contact_data::check_vertex_counts;
 use super::readback::scalars;
+use super::weights::config_json;
 use super::{
     ConNet, ConNetConfig, ContactBatch, ContactDataStats, ContactScores, NetError, Trainable,
     contact_batch, contact_bce, contact_positive_weight, contact_scores, positive_fraction,
@@ -113,9 +114,7 @@ impl Trainable for ContactTraining {
     }
 
     fn config_json(&self) -> Result<String, NetError> {
-        serde_json::to_string_pretty(&self.config).map_err(|error| NetError::Config {
-            reason: error.to_string(),
-        })
+        config_json(&self.config)
     }
 
     fn init(&self, device: &Device) -> ConNet {

@@ -5,11 +5,12 @@ use burn::tensor::{Device, Tensor};
 use glam::DVec3;
 
 use super::readback::floats;
+use super::traj_generate::request_conditions;
 use super::weights::{load_weights, parse_config};
 use super::{
     HAND_CHANNELS, HandDiff, HandDiffConfig, MotionRequest, NetError, trajectory_from_poses,
 };
-use crate::diffusion::{CONDITION_DIM, NoiseSchedule, Sampler, condition_tensor, condition_vector};
+use crate::diffusion::{NoiseSchedule, Sampler};
 use crate::hand::KEYPOINT_COUNT;
 use crate::rotation::RigidTransform;
 
@@ -94,11 +95,7 @@ impl HandGenerator {
         let radius_m = self.reference_radius_m();
         let trajectory = trajectory_from_poses(tracks, radius_m, &self.config.traj_stats, device)?;
         let frames = trajectory.dims()[2];
-        let rows = requests
-            .iter()
-            .map(|r| condition_vector(r.mass_kg, r.action))
-            .collect::<Result<Vec<[f32; CONDITION_DIM]>, _>>()?;
-        let condition = condition_tensor(&rows, device); // [batch, 7]
+        let condition = request_conditions(requests, device)?; // [batch, 7]
         let network = |x_t: Tensor<3>, t: &[usize]| {
             let (trajectory, condition) = (trajectory.clone(), condition.clone());
             self.model.forward(x_t, t, trajectory, condition) // [batch, 126, frames]

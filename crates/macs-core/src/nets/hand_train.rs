@@ -5,6 +5,7 @@
 use burn::optim::{GradientsParams, ModuleOptimizer};
 use burn::tensor::{Device, Tensor};
 
+use super::weights::config_json;
 use super::{
     HandBatch, HandDataStats, HandDiff, HandDiffConfig, HandLoss, HandLossValues, HandLossWeights,
     NetError, Trainable, TrajDataStats, hand_batch, hand_loss,
@@ -156,9 +157,7 @@ impl Trainable for HandTraining {
     }
 
     fn config_json(&self) -> Result<String, NetError> {
-        serde_json::to_string_pretty(&self.config).map_err(|error| NetError::Config {
-            reason: error.to_string(),
-        })
+        config_json(&self.config)
     }
 
     fn init(&self, device: &Device) -> HandDiff {

@@ -8,6 +8,7 @@
 use burn::optim::{GradientsParams, ModuleOptimizer};
 use burn::tensor::Device;
 
+use super::weights::config_json;
 use super::{
     NetError, RatioBatch, RatioExample, RatioLossValues, RatioNet, RatioNetConfig, Trainable,
     ratio_batch, ratio_example, ratio_loss,
@@ -108,9 +109,7 @@ impl Trainable for RatioTraining {
     }
 
     fn config_json(&self) -> Result<String, NetError> {
-        serde_json::to_string_pretty(&self.config).map_err(|error| NetError::Config {
-            reason: error.to_string(),
-        })
+        config_json(&self.config)
     }
 
     fn init(&self, device: &Device) -> RatioNet {

@@ -19,6 +19,22 @@ pub struct MotionRequest {
     pub action: Option<Action>,
 }
 
+/// The `[requests, 7]` condition tensor of `requests` (log-mass and action one-hot each).
+///
+/// # Errors
+///
+/// [`NetError::Diffusion`] for a mass the condition cannot encode.
+pub(crate) fn request_conditions(
+    requests: &[MotionRequest],
+    device: &Device,
+) -> Result<Tensor<2>, NetError> {
+    let rows = requests
+        .iter()
+        .map(|r| condition_vector(r.mass_kg, r.action))
+        .collect::<Result<Vec<[f32; CONDITION_DIM]>, _>>()?;
+    Ok(condition_tensor(&rows, device)) // [requests, 7]
+}
+
 /// A trained TrajDiff and its config (normalisation, diffusion length).
 #[derive(Debug, Clone)]
 pub struct TrajGenerator {
@@ -78,11 +94,7 @@ impl TrajGenerator {
         if requests.is_empty() {
             return Err(NetError::EmptyBatch);
         }
-        let rows = requests
-            .iter()
-            .map(|r| condition_vector(r.mass_kg, r.action))
-            .collect::<Result<Vec<[f32; CONDITION_DIM]>, _>>()?;
-        let condition = condition_tensor(&rows, device); // [batch, 7]
+        let condition = request_conditions(requests, device)?; // [batch, 7]
         let network = |x_t: Tensor<3>, t: &[usize]| {
             self.model.forward(x_t, t, condition.clone()) // [batch, 21, frames]
         };

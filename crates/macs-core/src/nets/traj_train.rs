@@ -5,6 +5,7 @@
 use burn::optim::{GradientsParams, ModuleOptimizer};
 use burn::tensor::Device;
 
+use super::weights::config_json;
 use super::{
     NetError, Trainable, TrajBatch, TrajDataStats, TrajDiff, TrajDiffConfig, TrajLossValues,
     TrajLossWeights, traj_loss, trajectory_batch,
@@ -149,9 +150,7 @@ impl Trainable for TrajTraining {
     }
 
     fn config_json(&self) -> Result<String, NetError> {
-        serde_json::to_string_pretty(&self.config).map_err(|error| NetError::Config {
-            reason: error.to_string(),
-        })
+        config_json(&self.config)
     }
 
     fn init(&self, device: &Device) -> TrajDiff {

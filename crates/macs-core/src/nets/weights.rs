@@ -13,6 +13,7 @@
 use burn::module::{Module, ModuleMapper, Param};
 use burn::store::ModuleRecord;
 use burn::tensor::{Bytes, FloatDType, Tensor};
+use serde::Serialize;
 use serde::de::DeserializeOwned;
 
 use super::NetError;
@@ -25,6 +26,17 @@ use super::NetError;
 pub fn parse_config<C: DeserializeOwned>(json: &[u8], model: &'static str) -> Result<C, NetError> {
     serde_json::from_slice(json).map_err(|error| NetError::Config {
         reason: format!("{model}: {error}"),
+    })
+}
+
+/// The `config.json` text of a network config, the inverse of [`parse_config`].
+///
+/// # Errors
+///
+/// [`NetError::Config`] when serde cannot encode it (a non-finite statistic).
+pub(crate) fn config_json(config: &impl Serialize) -> Result<String, NetError> {
+    serde_json::to_string_pretty(config).map_err(|error| NetError::Config {
+        reason: error.to_string(),
     })
 }
 
