@@ -62,6 +62,12 @@ pub enum PipelineError {
         /// What is wrong.
         reason: String,
     },
+    /// The caller's observer stopped the synthesis before `stage`.
+    #[error("synthesis cancelled before the {stage} stage")]
+    Cancelled {
+        /// The stage that did not run.
+        stage: crate::Stage,
+    },
     /// A file is not a motion file of this version.
     #[error("not a motion file of this version: {reason}")]
     Format {

@@ -46,6 +46,7 @@ pub mod export;
 mod motion;
 mod pipeline;
 mod request;
+mod stage;
 #[cfg(test)]
 mod test_support;
 pub mod weights;
@@ -54,6 +55,7 @@ pub use error::PipelineError;
 pub use motion::{Motion, MotionSample, StageTimings};
 pub use pipeline::{FPS, Pipeline, TRUSTED_MASS_KG};
 pub use request::{ObjectShape, Request, SamplerChoice};
+pub use stage::Stage;
 
 pub use macs_core as core;
 pub use macs_fit as fit;

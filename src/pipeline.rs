@@ -1,5 +1,6 @@
 //! [`Pipeline`]: the cascade TrajDiff (or RatioNet on a drawn path) → HandDiff → ConNet → fit.
 
+use std::ops::ControlFlow;
 use std::time::Instant;
 
 use macs_core::burn::tensor::Device;
@@ -16,7 +17,7 @@ use macs_core::seed::derive_seed;
 use macs_fit::{FitConfig, SequenceTargets, fit_sequence};
 use rayon::prelude::*;
 
-use crate::{Motion, PipelineError, Request, SamplerChoice, StageTimings, weights};
+use crate::{Motion, PipelineError, Request, SamplerChoice, Stage, StageTimings, weights};
 
 /// Frame rate of every clip: the capture's, which all four networks were trained at.
 pub const FPS: f64 = 30.0;
@@ -109,6 +110,26 @@ impl Pipeline {
     /// any non-finite points, [`PipelineError::Mesh`] for an unreadable object mesh, and the
     /// networks' and the fit's errors.
     pub fn synthesize(&self, request: &Request) -> Result<Motion, PipelineError> {
+        self.synthesize_observed(request, &|_| ControlFlow::Continue(()))
+    }
+
+    /// [`Pipeline::synthesize`], telling `observer` as each [`Stage`] starts; when the
+    /// observer answers [`ControlFlow::Break`] the synthesis stops there and returns
+    /// [`PipelineError::Cancelled`]. An interactive caller cancels a synthesis it no longer
+    /// wants this way, losing at most one stage's time.
+    ///
+    /// # Errors
+    ///
+    /// Those of [`Pipeline::synthesize`], and [`PipelineError::Cancelled`].
+    pub fn synthesize_observed(
+        &self,
+        request: &Request,
+        observer: &dyn Fn(Stage) -> ControlFlow<()>,
+    ) -> Result<Motion, PipelineError> {
+        let enter = |stage: Stage| match observer(stage) {
+            ControlFlow::Continue(()) => Ok(()),
+            ControlFlow::Break(()) => Err(PipelineError::Cancelled { stage }),
+        };
         let mut warnings = Vec::new();
         let mass_kg = request.mass_kg;
         if !(mass_kg.is_finite() && mass_kg > 0.0) {
@@ -127,6 +148,7 @@ impl Pipeline {
             action: Some(request.action),
         };
         let sampler = sampler(request.sampler);
+        enter(Stage::Trajectory)?;
         let mut clock = Stopwatch::start();
         let object_poses = match &request.trajectory {
             Some(path) => self.timed_path(path, mass_kg)?,
@@ -145,11 +167,13 @@ impl Pipeline {
             .map(|p| RigidTransform::new(p.rotation, p.translation + shift))
             .collect();
         let tracks = [shifted.as_slice()];
+        enter(Stage::Hands)?;
         let shifted_keypoints = self
             .hands
             .sample(&tracks, &[condition], hand_seed, &sampler, &self.device)?
             .remove(0);
         let hands_s = clock.lap();
+        enter(Stage::Contacts)?;
         let contacts = self
             .contacts
             .predict(&tracks, &[&shifted_keypoints], &[condition], &self.device)?
@@ -159,6 +183,7 @@ impl Pipeline {
             .map(|frame| frame.map(|hand| hand.map(|p| p - shift)))
             .collect();
         let contacts_s = clock.lap();
+        enter(Stage::Fit)?;
         let hands = self.fit(&object, request, &object_poses, &keypoints, &contacts)?;
         let timings = StageTimings {
             trajectory_s,

@@ -62,6 +62,18 @@ pub enum ObjectShape {
 }
 
 impl ObjectShape {
+    /// The shape a user names: `sphere`, `box` (or `cube`), `cone`, `cylinder` (any case), or
+    /// else the path of a mesh file (not checked here; [`ObjectShape::build`] reads it).
+    pub fn named(name: &str) -> Self {
+        match name.trim().to_ascii_lowercase().as_str() {
+            "sphere" => ObjectShape::Sphere,
+            "box" | "cube" => ObjectShape::Box,
+            "cone" => ObjectShape::Cone,
+            "cylinder" => ObjectShape::Cylinder,
+            _ => ObjectShape::Mesh(PathBuf::from(name.trim())),
+        }
+    }
+
     /// The object this shape describes at `mass_kg`.
     ///
     /// # Errors

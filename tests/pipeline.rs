@@ -2,12 +2,13 @@
 //! drawn path at both masses.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use std::sync::OnceLock;
+use std::ops::ControlFlow;
+use std::sync::{Mutex, OnceLock};
 
 use macs::core::action::Action;
 use macs::core::glam::DVec3;
 use macs::core::metrics::counts_for_touch;
-use macs::{Motion, Pipeline, Request};
+use macs::{Motion, Pipeline, PipelineError, Request, Stage};
 
 fn pipeline() -> &'static Pipeline {
     static PIPELINE: OnceLock<Pipeline> = OnceLock::new();
@@ -19,6 +20,41 @@ fn a_pipeline_is_shared_across_threads() {
     fn shareable<T: Send + Sync>() {}
     shareable::<Pipeline>();
     shareable::<Motion>();
+}
+
+#[test]
+fn an_observer_sees_every_stage_in_order_and_can_stop_before_any() {
+    let request = Request::new(1.0, Action::Lift);
+    let seen = Mutex::new(Vec::new());
+    let motion = pipeline()
+        .synthesize_observed(&request, &|stage| {
+            seen.lock().unwrap().push(stage);
+            ControlFlow::Continue(())
+        })
+        .unwrap();
+    assert_eq!(*seen.lock().unwrap(), Stage::ALL);
+    let plain = pipeline().synthesize(&request).unwrap();
+    assert_eq!(
+        motion.object_poses, plain.object_poses,
+        "observing changes nothing"
+    );
+
+    for stop in Stage::ALL {
+        let seen = Mutex::new(Vec::new());
+        let result = pipeline().synthesize_observed(&request, &|stage| {
+            seen.lock().unwrap().push(stage);
+            if stage == stop {
+                ControlFlow::Break(())
+            } else {
+                ControlFlow::Continue(())
+            }
+        });
+        match result {
+            Err(PipelineError::Cancelled { stage }) => assert_eq!(stage, stop),
+            other => panic!("stopping at {stop} gave {:?}", other.map(|_| ())),
+        }
+        assert_eq!(*seen.lock().unwrap(), Stage::ALL[..=stop.index()]);
+    }
 }
 
 #[test]

@@ -122,22 +122,15 @@ pub fn run(args: &GenerateArgs) -> anyhow::Result<()> {
 
 /// The request every clip of the run shares (its seed is offset per clip).
 fn request(args: &GenerateArgs) -> anyhow::Result<Request> {
-    let object = match args.object.to_ascii_lowercase().as_str() {
-        "sphere" => ObjectShape::Sphere,
-        "box" | "cube" => ObjectShape::Box,
-        "cone" => ObjectShape::Cone,
-        "cylinder" => ObjectShape::Cylinder,
-        _ => {
-            let path = PathBuf::from(&args.object);
-            if !path.is_file() {
-                bail!(
-                    "--object {}: not sphere, box, cone or cylinder, and no such mesh file",
-                    args.object
-                );
-            }
-            ObjectShape::Mesh(path)
-        }
-    };
+    let object = ObjectShape::named(&args.object);
+    if let ObjectShape::Mesh(path) = &object
+        && !path.is_file()
+    {
+        bail!(
+            "--object {}: not sphere, box, cone or cylinder, and no such mesh file",
+            args.object
+        );
+    }
     let trajectory = args
         .trajectory
         .as_deref()

@@ -1,0 +1,347 @@
+//! What a view draws at a moment of a motion, as flat vertex lists for the GPU.
+//!
+//! [`ClipGeometry`] is built once per synthesized motion (the hand normals of every frame, the
+//! object's render mesh); [`ClipGeometry::at`] then interpolates one instant in well under a
+//! millisecond, so playback and scrubbing never wait.
+
+use std::sync::Arc;
+
+use bytemuck::{Pod, Zeroable};
+use macs::Motion;
+use macs::core::glam::{DVec3, Vec3};
+use macs::core::hand::KEYPOINT_COUNT;
+use macs::core::mesh::TriMesh;
+use macs::core::metrics::keypoint_parents;
+use macs::fit::FrameDiagnostics;
+
+/// One vertex as the shaders read it: position and normal in world metres, linear RGBA.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+pub struct Vertex {
+    /// World position, metres.
+    pub position: [f32; 3],
+    /// Unit normal (unused by lines).
+    pub normal: [f32; 3],
+    /// Linear RGBA.
+    pub color: [f32; 4],
+}
+
+impl Vertex {
+    fn new(position: Vec3, normal: Vec3, color: [f32; 4]) -> Self {
+        Self {
+            position: position.to_array(),
+            normal: normal.to_array(),
+            color,
+        }
+    }
+
+    fn point(position: Vec3, color: [f32; 4]) -> Self {
+        Self::new(position, Vec3::Y, color)
+    }
+}
+
+/// Everything one view draws in one frame.
+#[derive(Debug, Clone, Default)]
+pub struct Geometry {
+    /// Shaded, depth-tested triangles (hands, object), indexed by `indices`.
+    pub vertices: Vec<Vertex>,
+    /// Triangle list into `vertices`.
+    pub indices: Vec<u32>,
+    /// Depth-tested line segments, two vertices each (the object's path).
+    pub lines: Vec<Vertex>,
+    /// Line segments drawn over everything (skeleton, a path being drawn).
+    pub overlay: Vec<Vertex>,
+}
+
+/// Which overlays to draw.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Overlays {
+    /// Colour the hands by ConNet's contact probability instead of skin.
+    pub contacts: bool,
+    /// HandDiff's 42 keypoints as a stick figure.
+    pub skeleton: bool,
+    /// The object's path over the whole clip.
+    pub path: bool,
+}
+
+impl Default for Overlays {
+    fn default() -> Self {
+        Self {
+            contacts: false,
+            skeleton: false,
+            path: true,
+        }
+    }
+}
+
+/// Skin and object colours (sRGB), chosen to separate from each other and from the grey grid.
+pub const SKIN_SRGB: [u8; 3] = [222, 170, 135];
+/// The object's colour.
+pub const OBJECT_SRGB: [u8; 3] = [70, 125, 205];
+const PATH_SRGB: [u8; 3] = [90, 220, 230];
+const DRAWN_SRGB: [u8; 3] = [255, 214, 60];
+const SKELETON_SRGB: [[u8; 3]; 2] = [[120, 235, 120], [250, 140, 70]];
+const CONTACT_SRGB: [u8; 3] = [235, 40, 30];
+
+/// An 8-bit sRGB colour as linear RGBA.
+pub fn linear(srgb: [u8; 3]) -> [f32; 4] {
+    let channel = |c: u8| {
+        let c = f32::from(c) / 255.0;
+        if c <= 0.04045 {
+            c / 12.92
+        } else {
+            ((c + 0.055) / 1.055).powf(2.4)
+        }
+    };
+    [channel(srgb[0]), channel(srgb[1]), channel(srgb[2]), 1.0]
+}
+
+fn mix(a: [f32; 4], b: [f32; 4], w: f32) -> [f32; 4] {
+    std::array::from_fn(|i| a[i] + (b[i] - a[i]) * w)
+}
+
+fn to_f32(v: DVec3) -> Vec3 {
+    v.as_vec3()
+}
+
+/// One hand in one frame: world positions and normals.
+struct HandFrame {
+    positions: Vec<Vec3>,
+    normals: Vec<Vec3>,
+}
+
+/// A synthesized motion prepared for drawing.
+pub struct ClipGeometry {
+    motion: Arc<Motion>,
+    hand_triangles: [Vec<[u32; 3]>; 2],
+    /// `[frame][hand]`.
+    hands: Vec<[HandFrame; 2]>,
+    /// The object's render mesh in its own frame: un-indexed triangles, with hard edges kept
+    /// hard (a box should look like a box) and round surfaces smooth.
+    object_positions: Vec<Vec3>,
+    object_normals: Vec<Vec3>,
+    skin: [f32; 4],
+    object: [f32; 4],
+}
+
+/// Corners whose smooth normal differs from their face's by more than this are drawn with the
+/// face normal (a crease).
+const CREASE_COS: f64 = 0.9;
+
+impl ClipGeometry {
+    /// Prepares `motion`, whose hands are the meshes with `hand_triangles` (left, right).
+    pub fn new(motion: Arc<Motion>, hand_triangles: [&[[u32; 3]]; 2]) -> Self {
+        let hands = motion
+            .hands
+            .iter()
+            .map(|frame| {
+                std::array::from_fn(|h| {
+                    let vertices = &frame.vertices[h];
+                    let normals = TriMesh::new(vertices.clone(), hand_triangles[h].to_vec())
+                        .map(|mesh| mesh.vertex_normals())
+                        .unwrap_or_else(|_| vec![DVec3::Y; vertices.len()]);
+                    HandFrame {
+                        positions: vertices.iter().copied().map(to_f32).collect(),
+                        normals: normals.into_iter().map(to_f32).collect(),
+                    }
+                })
+            })
+            .collect();
+        let (object_positions, object_normals) = render_mesh(motion.object.mesh());
+        Self {
+            hands,
+            hand_triangles: hand_triangles.map(<[_]>::to_vec),
+            object_positions,
+            object_normals,
+            skin: linear(SKIN_SRGB),
+            object: linear(OBJECT_SRGB),
+            motion,
+        }
+    }
+
+    /// The motion drawn.
+    pub fn motion(&self) -> &Arc<Motion> {
+        &self.motion
+    }
+
+    /// The fit's diagnostics at `frame` (clamped), left and right.
+    pub fn diagnostics(&self, frame: usize) -> &[FrameDiagnostics; 2] {
+        let frame = frame.min(self.motion.hands.len().saturating_sub(1));
+        &self.motion.hands[frame].diagnostics
+    }
+
+    /// Centre and radius of a sphere holding the object's path and the hands' keypoints, for
+    /// framing the camera.
+    pub fn bounds(&self) -> (Vec3, f32) {
+        let points: Vec<Vec3> = self
+            .motion
+            .object_poses
+            .iter()
+            .map(|p| to_f32(p.translation))
+            .chain(
+                self.motion
+                    .keypoints
+                    .iter()
+                    .flat_map(|frame| frame.iter().flatten().copied().map(to_f32)),
+            )
+            .collect();
+        let centre = points.iter().copied().sum::<Vec3>() / points.len().max(1) as f32;
+        let radius = points
+            .iter()
+            .map(|p| p.distance(centre))
+            .fold(0.0, f32::max);
+        (centre, radius + self.motion.object.size_m() as f32 / 2.0)
+    }
+
+    /// The scene at `time_s` seconds.
+    pub fn at(&self, time_s: f64, overlays: Overlays) -> Geometry {
+        let mut geometry = Geometry::default();
+        let frames = self.hands.len();
+        if frames == 0 {
+            return geometry;
+        }
+        let position = (time_s * self.motion.fps).clamp(0.0, (frames - 1) as f64);
+        let before = position.floor() as usize;
+        let after = (before + 1).min(frames - 1);
+        let w = (position - before as f64) as f32;
+        let nearest = if w < 0.5 { before } else { after };
+
+        for hand in 0..2 {
+            let (a, b) = (&self.hands[before][hand], &self.hands[after][hand]);
+            let contacts = overlays
+                .contacts
+                .then(|| self.motion.contacts.get(nearest).map(|c| &c[hand]))
+                .flatten();
+            let base = geometry.vertices.len() as u32;
+            for v in 0..a.positions.len() {
+                let color = match contacts.and_then(|c| c.get(v)) {
+                    Some(&p) => mix(self.skin, linear(CONTACT_SRGB), p.clamp(0.0, 1.0)),
+                    None => self.skin,
+                };
+                geometry.vertices.push(Vertex::new(
+                    a.positions[v].lerp(b.positions[v], w),
+                    a.normals[v].lerp(b.normals[v], w).normalize_or(Vec3::Y),
+                    color,
+                ));
+            }
+            geometry.indices.extend(
+                self.hand_triangles[hand]
+                    .iter()
+                    .flatten()
+                    .map(|&i| base + i),
+            );
+        }
+
+        let pose = self.motion.sample_at(time_s).object_pose;
+        let base = geometry.vertices.len() as u32;
+        for (p, n) in self.object_positions.iter().zip(&self.object_normals) {
+            let world = pose.transform_point(p.as_dvec3()).as_vec3();
+            let normal = pose.transform_vector(n.as_dvec3()).as_vec3();
+            geometry
+                .vertices
+                .push(Vertex::new(world, normal, self.object));
+        }
+        geometry
+            .indices
+            .extend(base..base + self.object_positions.len() as u32);
+
+        if overlays.path {
+            let path: Vec<Vec3> = self
+                .motion
+                .object_poses
+                .iter()
+                .map(|p| to_f32(p.translation))
+                .collect();
+            polyline(&mut geometry.lines, &path, linear(PATH_SRGB));
+        }
+        if overlays.skeleton
+            && let Some(frame) = self.motion.keypoints.get(nearest)
+        {
+            let parents = keypoint_parents();
+            for (hand, keypoints) in frame.iter().enumerate() {
+                let color = linear(SKELETON_SRGB[hand]);
+                for child in 0..KEYPOINT_COUNT {
+                    if let Some(parent) = parents[child] {
+                        geometry
+                            .overlay
+                            .push(Vertex::point(to_f32(keypoints[parent]), color));
+                        geometry
+                            .overlay
+                            .push(Vertex::point(to_f32(keypoints[child]), color));
+                    }
+                }
+            }
+        }
+        geometry
+    }
+}
+
+/// A drawn path's segments, for the overlay of draw mode.
+pub fn drawn_path(points: &[Vec3]) -> Vec<Vertex> {
+    let mut lines = Vec::new();
+    polyline(&mut lines, points, linear(DRAWN_SRGB));
+    lines
+}
+
+fn polyline(lines: &mut Vec<Vertex>, points: &[Vec3], color: [f32; 4]) {
+    for pair in points.windows(2) {
+        lines.push(Vertex::point(pair[0], color));
+        lines.push(Vertex::point(pair[1], color));
+    }
+}
+
+/// Un-indexes `mesh` with one normal per corner: the smooth vertex normal where the surface is
+/// smooth, the face normal across creases.
+fn render_mesh(mesh: &TriMesh) -> (Vec<Vec3>, Vec<Vec3>) {
+    let smooth = mesh.vertex_normals();
+    let mut positions = Vec::with_capacity(mesh.triangles().len() * 3);
+    let mut normals = Vec::with_capacity(positions.capacity());
+    for (t, triangle) in mesh.triangles().iter().enumerate() {
+        let face = mesh.face_normal(t);
+        for &v in triangle {
+            let vertex_normal = smooth[v as usize];
+            let normal = if vertex_normal.dot(face) >= CREASE_COS {
+                vertex_normal
+            } else {
+                face
+            };
+            positions.push(to_f32(mesh.positions()[v as usize]));
+            normals.push(to_f32(normal));
+        }
+    }
+    (positions, normals)
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
+mod tests {
+    use macs::core::object::Object;
+
+    use super::*;
+
+    #[test]
+    fn linear_colour_matches_the_srgb_transfer_function() {
+        assert_eq!(linear([0, 0, 0]), [0.0, 0.0, 0.0, 1.0]);
+        assert_eq!(linear([255, 255, 255]), [1.0, 1.0, 1.0, 1.0]);
+        // sRGB 188 is linear 0.5 (to 3 decimals).
+        assert!((linear([188, 0, 0])[0] - 0.5).abs() < 3e-3);
+    }
+
+    #[test]
+    fn a_box_keeps_hard_edges_and_a_sphere_stays_smooth() {
+        let cube = Object::cuboid(DVec3::splat(0.1), 1.0).unwrap();
+        let (positions, normals) = render_mesh(cube.mesh());
+        assert_eq!(positions.len(), cube.mesh().triangles().len() * 3);
+        // Every corner of a box gets an axis-aligned normal.
+        for n in &normals {
+            let largest = n.abs().max_element();
+            assert!((largest - 1.0).abs() < 1e-5, "{n}");
+        }
+        let sphere = Object::sphere(0.1, 1.0).unwrap();
+        let (positions, normals) = render_mesh(sphere.mesh());
+        // On a sphere the smooth normal is the radial direction.
+        for (p, n) in positions.iter().zip(&normals) {
+            assert!(p.normalize().dot(*n) > 0.999, "{p} {n}");
+        }
+    }
+}

@@ -1,0 +1,114 @@
+// The viewer's 3D pass: lit meshes, unlit lines, a floor grid and a sky gradient.
+// Colours arrive linear; egui's framebuffer is not sRGB, so the fragment stages encode.
+
+struct Globals {
+    view_proj: mat4x4<f32>,
+    eye: vec4<f32>,
+    // Direction toward the key light (xyz).
+    light: vec4<f32>,
+    // x: 1 when the target format is sRGB (the hardware encodes), 0 otherwise.
+    options: vec4<f32>,
+};
+
+@group(0) @binding(0) var<uniform> globals: Globals;
+
+struct VertexIn {
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) color: vec4<f32>,
+};
+
+struct VertexOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) color: vec4<f32>,
+};
+
+@vertex
+fn vs_scene(v: VertexIn) -> VertexOut {
+    var out: VertexOut;
+    out.clip = globals.view_proj * vec4<f32>(v.position, 1.0);
+    out.world = v.position;
+    out.normal = v.normal;
+    out.color = v.color;
+    return out;
+}
+
+fn encode(linear: vec3<f32>) -> vec3<f32> {
+    let c = clamp(linear, vec3<f32>(0.0), vec3<f32>(1.0));
+    if globals.options.x > 0.5 {
+        return c;
+    }
+    let low = c * 12.92;
+    let high = 1.055 * pow(c, vec3<f32>(1.0 / 2.4)) - 0.055;
+    return select(high, low, c <= vec3<f32>(0.0031308));
+}
+
+@fragment
+fn fs_lit(in: VertexOut) -> @location(0) vec4<f32> {
+    let to_eye = normalize(globals.eye.xyz - in.world);
+    var n = normalize(in.normal);
+    // Two-sided: the inside of a hand seen through a gap is lit like its outside.
+    if dot(n, to_eye) < 0.0 {
+        n = -n;
+    }
+    let key = normalize(globals.light.xyz);
+    let fill = normalize(vec3<f32>(-key.x, 0.3, -key.z));
+    let sky = vec3<f32>(0.62, 0.68, 0.78);
+    let ground = vec3<f32>(0.22, 0.2, 0.18);
+    let ambient = mix(ground, sky, 0.5 + 0.5 * n.y);
+    let diffuse = max(dot(n, key), 0.0);
+    let fill_diffuse = max(dot(n, fill), 0.0);
+    let half_vector = normalize(key + to_eye);
+    let specular = pow(max(dot(n, half_vector), 0.0), 40.0) * 0.18;
+    // A soft rim separates the hands from the background.
+    let rim = pow(1.0 - max(dot(n, to_eye), 0.0), 3.0) * 0.12;
+    let albedo = in.color.rgb;
+    let lit = albedo * (0.35 * ambient + 0.85 * diffuse + 0.18 * fill_diffuse)
+        + vec3<f32>(specular + rim);
+    return vec4<f32>(encode(lit), in.color.a);
+}
+
+@fragment
+fn fs_unlit(in: VertexOut) -> @location(0) vec4<f32> {
+    return vec4<f32>(encode(in.color.rgb), in.color.a);
+}
+
+// Lines every 10 cm and every metre, anti-aliased by their screen-space width, fading out with
+// distance from the scene's centre (stored in the vertex colour's rgb, the fade radius in a).
+@fragment
+fn fs_grid(in: VertexOut) -> @location(0) vec4<f32> {
+    let p = in.world.xz;
+    let fine = abs(fract(p * 10.0 - 0.5) - 0.5) / fwidth(p * 10.0);
+    let coarse = abs(fract(p - 0.5) - 0.5) / fwidth(p);
+    let fine_line = 1.0 - min(min(fine.x, fine.y), 1.0);
+    let coarse_line = 1.0 - min(min(coarse.x, coarse.y), 1.0);
+    let fade = 1.0 - smoothstep(0.0, in.color.a, length(p - in.color.xz));
+    let alpha = max(fine_line * 0.35, coarse_line * 0.8) * fade;
+    let tint = vec3<f32>(0.55, 0.57, 0.6);
+    return vec4<f32>(encode(tint) * alpha, alpha);
+}
+
+// A full-screen triangle with a vertical gradient, drawn first.
+struct SkyOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) height: f32,
+};
+
+@vertex
+fn vs_sky(@builtin(vertex_index) index: u32) -> SkyOut {
+    let x = f32((index << 1u) & 2u) * 2.0 - 1.0;
+    let y = f32(index & 2u) * 2.0 - 1.0;
+    var out: SkyOut;
+    out.clip = vec4<f32>(x, y, 1.0, 1.0);
+    out.height = y * 0.5 + 0.5;
+    return out;
+}
+
+@fragment
+fn fs_sky(in: SkyOut) -> @location(0) vec4<f32> {
+    let bottom = vec3<f32>(0.045, 0.05, 0.06);
+    let top = vec3<f32>(0.16, 0.19, 0.24);
+    return vec4<f32>(encode(mix(bottom, top, in.height)), 1.0);
+}
