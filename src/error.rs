@@ -25,6 +25,15 @@ pub enum PipelineError {
         /// What is wrong with it.
         reason: String,
     },
+    /// An input file could not be read.
+    #[error("cannot read {path}: {source}")]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
     /// The object could not be built.
     #[error(transparent)]
     Object(#[from] ObjectError),

@@ -41,6 +41,7 @@
 //! ```
 #![warn(missing_docs)]
 
+mod drawn_path;
 mod error;
 pub mod export;
 mod motion;
@@ -51,6 +52,7 @@ mod stage;
 mod test_support;
 pub mod weights;
 
+pub use drawn_path::read_drawn_path;
 pub use error::PipelineError;
 pub use motion::{Motion, MotionSample, StageTimings};
 pub use pipeline::{FPS, Pipeline, TRUSTED_MASS_KG};

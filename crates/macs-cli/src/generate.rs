@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use macs::export::{MotionRecord, write_glb};
-use macs::{Motion, ObjectShape, Pipeline, Request, SamplerChoice, StageTimings};
+use macs::{Motion, ObjectShape, Pipeline, Request, SamplerChoice, StageTimings, read_drawn_path};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -134,7 +134,7 @@ fn request(args: &GenerateArgs) -> anyhow::Result<Request> {
     let trajectory = args
         .trajectory
         .as_deref()
-        .map(read_trajectory)
+        .map(read_drawn_path)
         .transpose()?;
     Ok(Request {
         mass_kg: args.mass,
@@ -147,41 +147,6 @@ fn request(args: &GenerateArgs) -> anyhow::Result<Request> {
             SamplerArg::Fast => SamplerChoice::Fast,
         },
     })
-}
-
-/// A drawn path: a JSON array of `[x, y, z]`, or CSV with one `x,y,z` per line.
-fn read_trajectory(path: &Path) -> anyhow::Result<Vec<[f64; 3]>> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("reading the trajectory {}", path.display()))?;
-    if path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("json"))
-    {
-        return serde_json::from_str(&text)
-            .with_context(|| format!("{}: expected a JSON array of [x, y, z]", path.display()));
-    }
-    text.lines()
-        .enumerate()
-        .filter(|(_, line)| !line.trim().is_empty() && !line.trim_start().starts_with('#'))
-        .map(|(number, line)| {
-            let values: Vec<f64> = line
-                .split(',')
-                .map(|v| v.trim().parse::<f64>())
-                .collect::<Result<_, _>>()
-                .with_context(|| {
-                    format!("{}:{}: not numbers: {line}", path.display(), number + 1)
-                })?;
-            match values.as_slice() {
-                &[x, y, z] => Ok([x, y, z]),
-                _ => bail!(
-                    "{}:{}: expected x,y,z, got {} values",
-                    path.display(),
-                    number + 1,
-                    values.len()
-                ),
-            }
-        })
-        .collect()
 }
 
 fn format_of(path: &Path) -> anyhow::Result<FormatArg> {
@@ -296,22 +261,5 @@ mod tests {
             assert!(Shard::parse(Some(bad)).is_err(), "{bad}");
         }
         assert_eq!(Shard::parse(None).unwrap(), Shard { index: 0, count: 1 });
-    }
-
-    #[test]
-    fn trajectories_read_from_csv_and_json_with_line_numbers_in_errors() {
-        let dir = tempfile::tempdir().unwrap();
-        let csv = dir.path().join("path.csv");
-        std::fs::write(&csv, "# a drawn line\n0, 1, -0.3\n\n0.2,1.1,-0.3\n").unwrap();
-        assert_eq!(
-            read_trajectory(&csv).unwrap(),
-            vec![[0.0, 1.0, -0.3], [0.2, 1.1, -0.3]]
-        );
-        std::fs::write(&csv, "0,1,2\n0,1\n").unwrap();
-        let error = format!("{:#}", read_trajectory(&csv).unwrap_err());
-        assert!(error.contains(":2: expected x,y,z"), "{error}");
-        let json = dir.path().join("path.json");
-        std::fs::write(&json, "[[0,1,2],[3,4,5]]").unwrap();
-        assert_eq!(read_trajectory(&json).unwrap().len(), 2);
     }
 }

@@ -7,12 +7,12 @@ use egui::{Align2, Color32, FontId, Key, PointerButton, Pos2, Rect, Response, Se
 use macs::core::action::Action;
 use macs::core::glam::{Vec2 as GVec2, Vec3};
 use macs::export::{MotionRecord, write_glb};
-use macs::{Pipeline, SamplerChoice, Stage};
+use macs::{Pipeline, SamplerChoice};
 
 use crate::automation::Script;
 use crate::camera::OrbitCamera;
 use crate::draw_path::{DrawPlane, PathDrawing};
-use crate::jobs::{Generator, Progress, Slot};
+use crate::jobs::{Generator, Observer, Progress, Slot};
 use crate::mass_scale::{is_extrapolation, mass_slider};
 use crate::render::ViewFrame;
 use crate::scene::{ClipGeometry, Geometry, Overlays, drawn_path};
@@ -92,15 +92,13 @@ impl ViewerApp {
     ) -> std::io::Result<Self> {
         let generator = {
             let pipeline = Arc::clone(&pipeline);
-            let synthesize =
-                move |request: &macs::Request,
-                      observe: &dyn Fn(Stage) -> std::ops::ControlFlow<()>| {
-                    let motion = pipeline
-                        .synthesize_observed(request, observe)
-                        .map_err(|e| e.to_string())?;
-                    let triangles = pipeline.hand_models().each_ref().map(|m| m.triangles());
-                    Ok(Arc::new(ClipGeometry::new(Arc::new(motion), triangles)))
-                };
+            let synthesize = move |request: &macs::Request, observe: &Observer<'_>| {
+                let motion = pipeline
+                    .synthesize_observed(request, observe)
+                    .map_err(|e| e.to_string())?;
+                let triangles = pipeline.hand_models().each_ref().map(|m| m.triangles());
+                Ok(Arc::new(ClipGeometry::new(Arc::new(motion), triangles)))
+            };
             Generator::new(Box::new(synthesize), repaint)?
         };
         Ok(Self {

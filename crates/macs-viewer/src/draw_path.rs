@@ -72,7 +72,9 @@ impl PathDrawing {
 
     /// Total length, metres.
     pub fn length_m(&self) -> f32 {
-        self.points.windows(2).map(|w| w[0].distance(w[1])).sum()
+        self.points
+            .windows(2)
+            .fold(0.0, |length, w| length + w[0].distance(w[1]))
     }
 
     /// The path as a request's trajectory, or `None` while it has fewer than two points.

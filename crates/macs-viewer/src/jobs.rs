@@ -6,8 +6,8 @@
 //! dragging the mass slider never piles up work: the motion shown is always that of the last
 //! value, at most one pipeline stage plus one synthesis after the drag stops.
 
-use std::cell::Cell;
 use std::ops::ControlFlow;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Condvar, Mutex, MutexGuard, PoisonError};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
@@ -27,8 +27,10 @@ const SLOTS: [Slot; 2] = [Slot::Main, Slot::Compare];
 
 /// The synthesis a [`Generator`] runs: a request and a stage observer in, a motion (or an
 /// error message) out. The viewer passes the pipeline; tests pass a stand-in.
-pub type Synthesize<T> =
-    dyn Fn(&Request, &dyn Fn(Stage) -> ControlFlow<()>) -> Result<T, String> + Send + Sync;
+pub type Synthesize<T> = dyn Fn(&Request, &Observer<'_>) -> Result<T, String> + Send + Sync;
+
+/// What a synthesis calls as each stage starts; `Break` stops it.
+pub type Observer<'a> = dyn Fn(Stage) -> ControlFlow<()> + Sync + 'a;
 
 /// A finished job, handed to the UI once.
 #[derive(Debug)]
@@ -172,7 +174,7 @@ impl<T: Send + 'static> Drop for Generator<T> {
     }
 }
 
-fn work<T>(shared: &Shared<T>) {
+fn work<T: Send>(shared: &Shared<T>) {
     loop {
         let (slot, job) = {
             let mut state = shared.lock();
@@ -193,11 +195,11 @@ fn work<T>(shared: &Shared<T>) {
                     .unwrap_or_else(PoisonError::into_inner);
             }
         };
-        let cancelled = Cell::new(false);
+        let cancelled = AtomicBool::new(false);
         let observer = |stage: Stage| {
             let mut state = shared.lock();
             if state.shutdown || state.latest[slot as usize] != job.id {
-                cancelled.set(true);
+                cancelled.store(true, Ordering::Relaxed);
                 return ControlFlow::Break(());
             }
             state.running = Some((slot, job.id, stage));
@@ -206,7 +208,7 @@ fn work<T>(shared: &Shared<T>) {
         let result = (shared.synthesize)(&job.request, &observer);
         let mut state = shared.lock();
         state.running = None;
-        if !cancelled.get() && state.latest[slot as usize] == job.id {
+        if !cancelled.load(Ordering::Relaxed) && state.latest[slot as usize] == job.id {
             state.finished[slot as usize] = Some(Finished {
                 result,
                 latency: job.submitted.elapsed(),
@@ -220,7 +222,7 @@ fn work<T>(shared: &Shared<T>) {
 #[cfg(test)]
 #[allow(clippy::unwrap_used, clippy::expect_used)]
 mod tests {
-    use std::sync::atomic::{AtomicUsize, Ordering};
+    use std::sync::atomic::AtomicUsize;
 
     use macs::core::action::Action;
 
@@ -231,7 +233,7 @@ mod tests {
     fn generator(stage_ms: u64) -> (Generator<f64>, Arc<[AtomicUsize; 2]>) {
         let counts = Arc::new([AtomicUsize::new(0), AtomicUsize::new(0)]);
         let seen = Arc::clone(&counts);
-        let synthesize = move |request: &Request, observe: &dyn Fn(Stage) -> ControlFlow<()>| {
+        let synthesize = move |request: &Request, observe: &Observer<'_>| {
             seen[0].fetch_add(1, Ordering::SeqCst);
             for stage in Stage::ALL {
                 if observe(stage).is_break() {

@@ -21,11 +21,12 @@ use std::sync::{Arc, Mutex, PoisonError};
 use anyhow::{Context as _, anyhow, bail};
 use clap::{Parser, ValueEnum};
 use macs::core::action::Action;
-use macs::{ObjectShape, Pipeline, SamplerChoice};
+use macs::{ObjectShape, Pipeline, SamplerChoice, read_drawn_path};
 
 use crate::app::ViewerApp;
 use crate::automation::{BenchmarkPlan, Outcome, ScreenshotPlan, Script};
-use crate::render::{DEPTH_BITS, MSAA_SAMPLES, SceneRenderer};
+use crate::render::{DEPTH_BITS, SceneRenderer};
+use crate::scene::Overlays;
 use crate::settings::Settings;
 
 /// The MACS viewer: synthesize and play two hands manipulating an object of a given mass.
@@ -47,6 +48,17 @@ struct Args {
     /// Sampler: fast (strided DDIM) or ddpm (every step).
     #[arg(long, value_enum, default_value_t = SamplerArg::Fast)]
     sampler: SamplerArg,
+    /// Time this drawn path for the mass (CSV of x,y,z lines, or a JSON array), as if drawn in
+    /// draw mode.
+    #[arg(long)]
+    trajectory: Option<PathBuf>,
+    /// Overlays to start with, comma-separated: contacts, skeleton, path (default: path).
+    #[arg(long, value_delimiter = ',', value_enum)]
+    overlays: Option<Vec<OverlayArg>>,
+    /// Multisampling: 1 (off), 2, 4 or 8 samples per pixel. Software renderers draw about
+    /// twice as fast with 1.
+    #[arg(long, default_value_t = 4, value_parser = parse_msaa)]
+    msaa: u16,
     /// Start in compare mode with this second mass, kg.
     #[arg(long)]
     compare: Option<f64>,
@@ -65,10 +77,24 @@ struct Args {
     benchmark: bool,
 }
 
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum OverlayArg {
+    Contacts,
+    Skeleton,
+    Path,
+}
+
 #[derive(Debug, Clone, Copy, ValueEnum)]
 enum SamplerArg {
     Fast,
     Ddpm,
+}
+
+fn parse_msaa(text: &str) -> Result<u16, String> {
+    match text.trim().parse::<u16>() {
+        Ok(samples @ (1 | 2 | 4 | 8)) => Ok(samples),
+        _ => Err(format!("{text}: expected 1, 2, 4 or 8")),
+    }
 }
 
 fn parse_size(text: &str) -> Result<(f32, f32), String> {
@@ -102,6 +128,11 @@ fn main() -> ExitCode {
 
 fn run(args: Args) -> anyhow::Result<String> {
     let settings = settings(&args)?;
+    let overlays = args.overlays.as_ref().map(|chosen| Overlays {
+        contacts: chosen.contains(&OverlayArg::Contacts),
+        skeleton: chosen.contains(&OverlayArg::Skeleton),
+        path: chosen.contains(&OverlayArg::Path),
+    });
     let pipeline = Arc::new(Pipeline::load_default().context("loading the shipped networks")?);
     let outcome: Outcome = Arc::new(Mutex::new(None));
     let script = if let Some(path) = &args.screenshot {
@@ -128,12 +159,13 @@ fn run(args: Args) -> anyhow::Result<String> {
         None
     };
     let scripted = script.is_some();
+    let msaa = args.msaa;
     let options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()
             .with_title("MACS viewer")
             .with_inner_size([args.size.0, args.size.1]),
         depth_buffer: DEPTH_BITS,
-        multisampling: MSAA_SAMPLES,
+        multisampling: args.msaa,
         ..Default::default()
     };
     eframe::run_native(
@@ -144,14 +176,17 @@ fn run(args: Args) -> anyhow::Result<String> {
                 .wgpu_render_state
                 .as_ref()
                 .ok_or("eframe started without wgpu")?;
-            SceneRenderer::install(render_state);
+            SceneRenderer::install(render_state, msaa);
             let ctx = cc.egui_ctx.clone();
-            let app = ViewerApp::new(
+            let mut app = ViewerApp::new(
                 pipeline,
                 settings,
                 script,
                 Box::new(move || ctx.request_repaint()),
             )?;
+            if let Some(overlays) = overlays {
+                app.overlays = overlays;
+            }
             Ok(Box::new(app))
         }),
     )
@@ -196,6 +231,10 @@ fn settings(args: &Args) -> anyhow::Result<Settings> {
             SamplerArg::Ddpm => SamplerChoice::Ddpm,
         },
         object,
-        trajectory: None,
+        trajectory: args
+            .trajectory
+            .as_deref()
+            .map(read_drawn_path)
+            .transpose()?,
     })
 }

@@ -10,8 +10,6 @@ use wgpu::util::DeviceExt as _;
 use crate::camera::OrbitCamera;
 use crate::scene::{Geometry, Vertex};
 
-/// Multisampling of the window's framebuffer; the pipelines must match it.
-pub const MSAA_SAMPLES: u16 = 4;
 /// Depth bits of the window's framebuffer.
 pub const DEPTH_BITS: u8 = 24;
 
@@ -98,9 +96,14 @@ struct PassKind {
 }
 
 impl SceneRenderer {
-    /// Builds the pipelines for `target_format` and registers the renderer with egui.
-    pub fn install(render_state: &RenderState) {
-        let renderer = Self::new(&render_state.device, render_state.target_format);
+    /// Builds the pipelines for `target_format` and `msaa_samples` (those of the window's
+    /// framebuffer, which the pipelines must match) and registers the renderer with egui.
+    pub fn install(render_state: &RenderState, msaa_samples: u16) {
+        let renderer = Self::new(
+            &render_state.device,
+            render_state.target_format,
+            msaa_samples,
+        );
         render_state
             .renderer
             .write()
@@ -108,7 +111,7 @@ impl SceneRenderer {
             .insert(renderer);
     }
 
-    fn new(device: &wgpu::Device, target_format: wgpu::TextureFormat) -> Self {
+    fn new(device: &wgpu::Device, target_format: wgpu::TextureFormat, msaa_samples: u16) -> Self {
         let module = device.create_shader_module(wgpu::include_wgsl!("shader.wgsl"));
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("macs-viewer globals"),
@@ -162,7 +165,7 @@ impl SceneRenderer {
                     }
                 }),
                 multisample: wgpu::MultisampleState {
-                    count: u32::from(MSAA_SAMPLES),
+                    count: u32::from(msaa_samples),
                     ..Default::default()
                 },
                 fragment: Some(wgpu::FragmentState {
