@@ -34,6 +34,12 @@ pub enum PipelineError {
         #[source]
         source: std::io::Error,
     },
+    /// An object name that is no built-in shape and no file.
+    #[error("{name}: not sphere, box, cone or cylinder, and no such mesh file")]
+    UnknownObject {
+        /// The name given.
+        name: String,
+    },
     /// The object could not be built.
     #[error(transparent)]
     Object(#[from] ObjectError),

@@ -63,15 +63,27 @@ pub enum ObjectShape {
 
 impl ObjectShape {
     /// The shape a user names: `sphere`, `box` (or `cube`), `cone`, `cylinder` (any case), or
-    /// else the path of a mesh file (not checked here; [`ObjectShape::build`] reads it).
-    pub fn named(name: &str) -> Self {
-        match name.trim().to_ascii_lowercase().as_str() {
+    /// else the path of an existing mesh file (read later, by [`ObjectShape::build`]).
+    ///
+    /// # Errors
+    ///
+    /// [`PipelineError::UnknownObject`] for a name that is neither a shape nor a file.
+    pub fn named(name: &str) -> Result<Self, PipelineError> {
+        Ok(match name.trim().to_ascii_lowercase().as_str() {
             "sphere" => ObjectShape::Sphere,
             "box" | "cube" => ObjectShape::Box,
             "cone" => ObjectShape::Cone,
             "cylinder" => ObjectShape::Cylinder,
-            _ => ObjectShape::Mesh(PathBuf::from(name.trim())),
-        }
+            _ => {
+                let path = PathBuf::from(name.trim());
+                if !path.is_file() {
+                    return Err(PipelineError::UnknownObject {
+                        name: name.to_owned(),
+                    });
+                }
+                ObjectShape::Mesh(path)
+            }
+        })
     }
 
     /// The object this shape describes at `mass_kg`.
@@ -118,4 +130,28 @@ pub enum SamplerChoice {
     /// The strided DDIM sampler with its default number of steps: for interactive use.
     #[default]
     Fast,
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shapes_are_named_in_any_case_and_files_must_exist() {
+        assert_eq!(ObjectShape::named(" Sphere ").unwrap(), ObjectShape::Sphere);
+        assert_eq!(ObjectShape::named("cube").unwrap(), ObjectShape::Box);
+        assert_eq!(ObjectShape::named("CONE").unwrap(), ObjectShape::Cone);
+        assert_eq!(
+            ObjectShape::named("cylinder").unwrap(),
+            ObjectShape::Cylinder
+        );
+        let dir = tempfile::tempdir().unwrap();
+        let mesh = dir.path().join("cup.obj");
+        std::fs::write(&mesh, "v 0 0 0\n").unwrap();
+        let named = ObjectShape::named(mesh.to_str().unwrap()).unwrap();
+        assert_eq!(named, ObjectShape::Mesh(mesh));
+        let missing = ObjectShape::named("teapot").unwrap_err().to_string();
+        assert!(missing.contains("teapot: not sphere"), "{missing}");
+    }
 }

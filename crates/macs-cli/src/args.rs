@@ -196,7 +196,8 @@ pub struct TrainArgs {
     #[arg(long, value_enum, default_value_t = PredictArg::Sample)]
     pub predict: PredictArg,
     /// What the temporal convolutions of traj and hand see beyond a clip's ends: zeros (the
-    /// shipped networks) or the edge frame repeated.
+    /// shipped HandDiff) or the edge frame repeated (the shipped TrajDiff: without the spurious
+    /// accelerations zeros cause at the first and last frames, BENCHMARKS.md).
     #[arg(long, value_enum, default_value_t = PaddingArg::Zeros)]
     pub frame_padding: PaddingArg,
     /// Print a JSON summary instead of text.

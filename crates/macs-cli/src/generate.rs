@@ -122,15 +122,7 @@ pub fn run(args: &GenerateArgs) -> anyhow::Result<()> {
 
 /// The request every clip of the run shares (its seed is offset per clip).
 fn request(args: &GenerateArgs) -> anyhow::Result<Request> {
-    let object = ObjectShape::named(&args.object);
-    if let ObjectShape::Mesh(path) = &object
-        && !path.is_file()
-    {
-        bail!(
-            "--object {}: not sphere, box, cone or cylinder, and no such mesh file",
-            args.object
-        );
-    }
+    let object = ObjectShape::named(&args.object).context("--object")?;
     let trajectory = args
         .trajectory
         .as_deref()

@@ -1,10 +1,13 @@
 //! `macs generate` end to end: one clip written as JSON and NPZ with the same arrays, a seeded
-//! result that repeats, and every bad input refused with a message and no output file.
+//! result that repeats at any thread count, every bad input refused with a message and no
+//! output file, and a batch killed mid-run that resumes without a truncated file.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
 
 use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
 
 use common::macs;
 use macs::export::MotionRecord;
@@ -136,4 +139,129 @@ fn one_clip_as_json_and_npz_holds_the_same_arrays_and_repeats_for_its_seed() {
         before,
         "same seed, same bytes"
     );
+}
+
+/// `macs generate ARGS` in `dir` with the pipeline's thread pools limited to `threads`.
+fn generate_with_threads(dir: &Path, threads: usize, args: &[&str]) {
+    let output = Command::new(env!("CARGO_BIN_EXE_macs"))
+        .arg("generate")
+        .args(args)
+        .env("RAYON_NUM_THREADS", threads.to_string())
+        .current_dir(dir)
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+}
+
+#[test]
+fn the_same_request_gives_the_same_bytes_at_one_and_two_threads() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = ["--mass", "3", "--action", "lift", "--seed", "7"];
+    for threads in [1, 2] {
+        for format in ["glb", "npz"] {
+            let out = format!("t{threads}.{format}");
+            generate_with_threads(dir.path(), threads, &[&base[..], &["--out", &out]].concat());
+        }
+        // A batch runs its clips in parallel: the files must not depend on that either.
+        let out = format!("batch{threads}");
+        std::fs::create_dir(dir.path().join(&out)).unwrap();
+        let batch = ["--count", "2", "--format", "json", "--out", &out];
+        generate_with_threads(dir.path(), threads, &[&base[..], &batch].concat());
+    }
+    let read = |name: &str| std::fs::read(dir.path().join(name)).unwrap();
+    for name in ["glb", "npz"] {
+        assert!(
+            read(&format!("t1.{name}")) == read(&format!("t2.{name}")),
+            "{name} differs"
+        );
+    }
+    for clip in ["clip_000000.json", "clip_000001.json"] {
+        assert!(
+            read(&format!("batch1/{clip}")) == read(&format!("batch2/{clip}")),
+            "{clip} differs"
+        );
+    }
+    // Clip 0 of the batch is the single request with the same seed.
+    let single = MotionRecord::from_npz_bytes(&read("t1.npz")).unwrap();
+    let first = MotionRecord::from_json_bytes(&read("batch1/clip_000000.json")).unwrap();
+    assert_eq!(single, first);
+}
+
+#[test]
+fn a_batch_killed_mid_run_resumes_with_only_the_missing_clips() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir(dir.path().join("clips")).unwrap();
+    let args = [
+        "generate",
+        "--mass",
+        "2",
+        "--action",
+        "hold",
+        "--count",
+        "6",
+        "--format",
+        "json",
+        "--out",
+        "clips",
+        "--skip-existing",
+    ];
+    let clips = |dir: &Path| -> Vec<String> {
+        let mut names: Vec<String> = std::fs::read_dir(dir.join("clips"))
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| !n.starts_with('.'))
+            .collect();
+        names.sort();
+        names
+    };
+    let mut child = Command::new(env!("CARGO_BIN_EXE_macs"))
+        .args(args)
+        .current_dir(dir.path())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while clips(dir.path()).is_empty() {
+        assert!(
+            start.elapsed() < Duration::from_secs(300),
+            "no clip written"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.kill().unwrap(); // SIGKILL: no destructor, no cleanup
+    child.wait().unwrap();
+    let survivors = clips(dir.path());
+    assert!(
+        survivors.len() < 6,
+        "killed too late to test anything: {survivors:?}"
+    );
+    let before: Vec<Vec<u8>> = survivors
+        .iter()
+        .map(|name| std::fs::read(dir.path().join("clips").join(name)).unwrap())
+        .collect();
+    for (name, bytes) in survivors.iter().zip(&before) {
+        MotionRecord::from_json_bytes(bytes).unwrap_or_else(|e| panic!("{name} is broken: {e}"));
+    }
+
+    let (ok, stdout, stderr) = macs(dir.path(), &args);
+    assert!(ok, "{stderr}");
+    assert!(
+        stdout.contains(&format!("({} already there)", survivors.len())),
+        "{stdout}"
+    );
+    let all = clips(dir.path());
+    assert_eq!(all.len(), 6, "{all:?}");
+    for (name, bytes) in survivors.iter().zip(&before) {
+        let now = std::fs::read(dir.path().join("clips").join(name)).unwrap();
+        assert!(now == *bytes, "{name} was rewritten");
+    }
+    for name in &all {
+        let bytes = std::fs::read(dir.path().join("clips").join(name)).unwrap();
+        MotionRecord::from_json_bytes(&bytes).unwrap_or_else(|e| panic!("{name}: {e}"));
+    }
 }

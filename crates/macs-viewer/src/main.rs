@@ -212,15 +212,7 @@ fn settings(args: &Args) -> anyhow::Result<Settings> {
             bail!("{flag} {mass}: a mass must be finite and positive (kg)");
         }
     }
-    let object = ObjectShape::named(&args.object);
-    if let ObjectShape::Mesh(path) = &object
-        && !path.is_file()
-    {
-        bail!(
-            "--object {}: not sphere, box, cone or cylinder, and no such mesh file",
-            args.object
-        );
-    }
+    let object = ObjectShape::named(&args.object).context("--object")?;
     Ok(Settings {
         mass_kg: args.mass,
         compare_mass_kg: args.compare,

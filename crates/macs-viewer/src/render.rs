@@ -332,21 +332,15 @@ impl CallbackTrait for ViewFrame {
         let buffers = renderer.view_buffers(device, self.view);
         queue.write_buffer(&buffers.uniform, 0, bytemuck::bytes_of(&globals));
         let g = &self.geometry;
-        buffers
-            .vertices
-            .write(device, queue, bytemuck::cast_slice(&g.vertices));
-        buffers
-            .indices
-            .write(device, queue, bytemuck::cast_slice(&g.indices));
-        buffers
-            .lines
-            .write(device, queue, bytemuck::cast_slice(&g.lines));
-        buffers
-            .overlay
-            .write(device, queue, bytemuck::cast_slice(&g.overlay));
-        buffers
-            .grid
-            .write(device, queue, bytemuck::cast_slice(&self.grid));
+        for (buffer, bytes) in [
+            (&mut buffers.vertices, bytemuck::cast_slice(&g.vertices)),
+            (&mut buffers.indices, bytemuck::cast_slice(&g.indices)),
+            (&mut buffers.lines, bytemuck::cast_slice(&g.lines)),
+            (&mut buffers.overlay, bytemuck::cast_slice(&g.overlay)),
+            (&mut buffers.grid, bytemuck::cast_slice(&self.grid)),
+        ] {
+            buffer.write(device, queue, bytes);
+        }
         Vec::new()
     }
 
