@@ -1,29 +1,33 @@
-//! `macs train` end to end on a tiny dataset: outputs, resume, refusals.
+//! `macs train` end to end on a tiny dataset: outputs, resume (also after SIGKILL), refusals.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
 
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
 use common::macs;
+
+const CAPTURE: [&str; 13] = [
+    "capture",
+    "--out",
+    "data",
+    "--frames",
+    "8",
+    "--takes",
+    "2",
+    "--subjects",
+    "0,1",
+    "--masses",
+    "0.175,4.9",
+    "--actions",
+    "lift",
+];
 
 #[test]
 fn trains_resumes_and_refuses_what_it_cannot_continue() {
     let dir = tempfile::tempdir().unwrap();
-    let capture = [
-        "capture",
-        "--out",
-        "data",
-        "--frames",
-        "8",
-        "--takes",
-        "2",
-        "--subjects",
-        "0,1",
-        "--masses",
-        "0.175,4.9",
-        "--actions",
-        "lift",
-    ];
-    let (ok, _, stderr) = macs(dir.path(), &capture);
+    let (ok, _, stderr) = macs(dir.path(), &CAPTURE);
     assert!(ok, "{stderr}");
 
     let train = |extra: &[&str]| {
@@ -61,4 +65,72 @@ fn trains_resumes_and_refuses_what_it_cannot_continue() {
     );
     assert!(!ok && stderr.starts_with("error:"), "{stderr}");
     assert!(!dir.path().join("runs2/traj/weights.bpk").exists());
+}
+
+#[test]
+fn a_run_killed_mid_training_resumes_to_the_same_weights() {
+    let dir = tempfile::tempdir().unwrap();
+    let (ok, _, stderr) = macs(dir.path(), &CAPTURE);
+    assert!(ok, "{stderr}");
+    // Checkpoints every ~50 ms, so that the kill lands between (or inside) checkpoint writes.
+    let args = |out: &'static str| {
+        let mut args = vec!["train", "traj", "--data", "data", "--out", out];
+        args.extend([
+            "--steps",
+            "120",
+            "--batch",
+            "2",
+            "--checkpoint-min",
+            "0.0008",
+        ]);
+        args
+    };
+    let (ok, _, stderr) = macs(dir.path(), &args("reference"));
+    assert!(ok, "{stderr}");
+
+    let state = dir.path().join("killed/traj/checkpoint/state.json");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_macs"))
+        .args(args("killed"))
+        .current_dir(dir.path())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while !state.exists() {
+        assert!(
+            start.elapsed() < Duration::from_secs(300),
+            "no checkpoint written"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    std::thread::sleep(Duration::from_millis(150));
+    child.kill().unwrap(); // SIGKILL, mid-run
+    child.wait().unwrap();
+    assert!(
+        !dir.path().join("killed/traj/weights.bpk").exists(),
+        "killed before the end: nothing to test otherwise"
+    );
+
+    let (ok, stdout, stderr) = macs(dir.path(), &args("killed"));
+    assert!(ok, "{stderr}");
+    assert!(stdout.contains("120/120 steps"), "{stdout}");
+    let read = |run: &str, file: &str| {
+        std::fs::read(dir.path().join(run).join("traj").join(file)).unwrap()
+    };
+    assert!(
+        read("killed", "weights.bpk") == read("reference", "weights.bpk"),
+        "resumed weights differ from an uninterrupted run"
+    );
+    let losses = String::from_utf8(read("killed", "losses.csv")).unwrap();
+    let steps: Vec<usize> = losses
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(
+        steps,
+        (0..120).collect::<Vec<_>>(),
+        "one row per step, none repeated"
+    );
 }
