@@ -19,6 +19,25 @@ pub enum PipelineError {
         /// The requested mass.
         mass_kg: f64,
     },
+    /// A mass far outside anything the networks can be asked about.
+    #[error(
+        "{mass_kg} kg is outside the {}–{} kg that can be synthesized (the capture spans 0.175–4.9 kg; is the unit kilograms?)",
+        crate::ACCEPTED_MASS_KG.start(),
+        crate::ACCEPTED_MASS_KG.end()
+    )]
+    MassOutOfRange {
+        /// The requested mass.
+        mass_kg: f64,
+    },
+    /// A mesh file that loads but cannot be held: open, non-manifold, inside out, or of a size
+    /// no hand can hold.
+    #[error("cannot use the object mesh {path}: {reason}")]
+    UnusableMesh {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
     /// A drawn trajectory that cannot be followed.
     #[error("invalid trajectory: {reason}")]
     InvalidTrajectory {

@@ -55,7 +55,7 @@ pub mod weights;
 pub use drawn_path::read_drawn_path;
 pub use error::PipelineError;
 pub use motion::{Motion, MotionSample, StageTimings};
-pub use pipeline::{FPS, Pipeline, TRUSTED_MASS_KG};
+pub use pipeline::{ACCEPTED_MASS_KG, FPS, Pipeline, TRUSTED_MASS_KG};
 pub use request::{ObjectShape, Request, SamplerChoice};
 pub use stage::Stage;
 

@@ -25,6 +25,11 @@ pub const FPS: f64 = 30.0;
 /// Masses outside this range (kg) are extrapolation: the capture spans 0.175–4.9 kg.
 pub const TRUSTED_MASS_KG: std::ops::RangeInclusive<f64> = 0.05..=10.0;
 
+/// Masses outside this range (kg) are refused: ten times beyond [`TRUSTED_MASS_KG`] on either
+/// side, where the networks' mass input is far outside anything they saw and a motion would
+/// mean nothing (and where a typo such as grams for kilograms usually lands).
+pub const ACCEPTED_MASS_KG: std::ops::RangeInclusive<f64> = 0.005..=100.0;
+
 /// Shortest drawn path (metres) worth timing: below it the object is simply held.
 const MIN_PATH_M: f64 = 1e-3;
 
@@ -106,6 +111,7 @@ impl Pipeline {
     /// # Errors
     ///
     /// [`PipelineError::InvalidMass`] for a mass that is not finite and positive,
+    /// [`PipelineError::MassOutOfRange`] outside [`ACCEPTED_MASS_KG`],
     /// [`PipelineError::InvalidTrajectory`] for a drawn path with fewer than two distinct or
     /// any non-finite points, [`PipelineError::Mesh`] for an unreadable object mesh, and the
     /// networks' and the fit's errors.
@@ -134,6 +140,9 @@ impl Pipeline {
         let mass_kg = request.mass_kg;
         if !(mass_kg.is_finite() && mass_kg > 0.0) {
             return Err(PipelineError::InvalidMass { mass_kg });
+        }
+        if !ACCEPTED_MASS_KG.contains(&mass_kg) {
+            return Err(PipelineError::MassOutOfRange { mass_kg });
         }
         if !TRUSTED_MASS_KG.contains(&mass_kg) {
             warnings.push(format!(

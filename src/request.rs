@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 use macs_core::action::Action;
 use macs_core::glam::DVec3;
+use macs_core::mesh::TriMesh;
 use macs_core::object::{DEFAULT_OBJECT_RADIUS_M, LoadOptions, Object, load_mesh};
 use serde::{Deserialize, Serialize};
 
@@ -105,6 +106,7 @@ impl ObjectShape {
                         source,
                     }
                 })?;
+                check_holdable(path, &mesh)?;
                 let name = path
                     .file_stem()
                     .map_or("mesh".into(), |s| s.to_string_lossy().into_owned());
@@ -119,6 +121,59 @@ impl ObjectShape {
     pub fn is_training_sphere(&self) -> bool {
         matches!(self, ObjectShape::Sphere)
     }
+}
+
+/// The radii (metres, centroid to farthest vertex) of objects two hands can hold: from a
+/// marble to an armful. A mesh outside them is usually in other units (millimetres).
+const HOLDABLE_RADIUS_M: std::ops::RangeInclusive<f64> = 0.01..=1.0;
+
+/// Refuses a user's mesh that the fit cannot work with: signed distances (inside or outside
+/// the object) need a closed, manifold, consistently wound surface, and the hands need an
+/// object of hand size. Degenerate triangles are tolerated (the queries skip them).
+fn check_holdable(path: &std::path::Path, mesh: &TriMesh) -> Result<(), PipelineError> {
+    let unusable = |reason: String| PipelineError::UnusableMesh {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let topology = mesh.topology();
+    if topology.boundary_edges > 0 {
+        return Err(unusable(format!(
+            "it is open ({} edges border a hole); the fit needs a closed surface",
+            topology.boundary_edges
+        )));
+    }
+    if topology.non_manifold_edges > 0 || topology.non_manifold_vertices > 0 {
+        return Err(unusable(format!(
+            "it is not manifold ({} edges shared by more than two triangles, {} pinched vertices)",
+            topology.non_manifold_edges, topology.non_manifold_vertices
+        )));
+    }
+    if topology.inconsistent_orientation_edges > 0 {
+        return Err(unusable(format!(
+            "its triangles are not consistently wound ({} edges), so inside and outside are undefined",
+            topology.inconsistent_orientation_edges
+        )));
+    }
+    if mesh.signed_volume() <= 0.0 {
+        return Err(unusable(
+            "it is inside out (its triangles wind clockwise seen from outside)".into(),
+        ));
+    }
+    let centroid = mesh.positions().iter().sum::<DVec3>() / mesh.positions().len() as f64;
+    let radius_m = mesh
+        .positions()
+        .iter()
+        .map(|p| p.distance(centroid))
+        .fold(0.0, f64::max);
+    if !HOLDABLE_RADIUS_M.contains(&radius_m) {
+        return Err(unusable(format!(
+            "it is {:.3} m from its centre to its farthest point; hands hold {}–{} m (is it in metres?)",
+            radius_m,
+            HOLDABLE_RADIUS_M.start(),
+            HOLDABLE_RADIUS_M.end()
+        )));
+    }
+    Ok(())
 }
 
 /// How the two diffusion models are sampled.

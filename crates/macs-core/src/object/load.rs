@@ -305,6 +305,14 @@ mod obj_file {
             let mut words = line.split_whitespace();
             match words.next() {
                 Some("v") => {
+                    // tobj reads a word that is not a number as nothing, shifting every later
+                    // vertex; refuse it here, where the line number is known.
+                    let coordinates: Vec<&str> = words.collect();
+                    if coordinates.len() < 3
+                        || coordinates.iter().any(|c| c.parse::<f64>().is_err())
+                    {
+                        return Err(parse_error(number + 1, "a vertex needs three numbers"));
+                    }
                     seen_vertices += 1;
                     out.push_str(line.trim());
                     out.push('\n');
