@@ -1,4 +1,5 @@
-//! The shipped networks load from the library alone and behave as trained models.
+//! The shipped networks load from the library alone and behave as trained models; broken or
+//! mismatched weight files are errors.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use macs::core::action::Action;
@@ -111,4 +112,71 @@ fn the_shipped_hand_and_contact_models_give_keypoints_and_probabilities_for_both
         assert_eq!((frame[0].len(), frame[1].len()), (v, v));
         assert!(frame.iter().flatten().all(|p| (0.0..=1.0).contains(p)));
     }
+}
+
+/// The shipped files of one network, read from the repository.
+fn shipped(name: &str, file: &str) -> Vec<u8> {
+    std::fs::read(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("assets/weights")
+            .join(name)
+            .join(file),
+    )
+    .unwrap()
+}
+
+#[test]
+fn broken_or_mismatched_weight_files_are_errors_not_panics() {
+    use macs::core::nets::{ContactPredictor, HandGenerator, TrajGenerator};
+    let device = Device::flex();
+    let (config, weights) = (
+        shipped("traj", "config.json"),
+        shipped("traj", "weights.bpk"),
+    );
+    assert!(TrajGenerator::load(&config, &weights, &device).is_ok());
+    let truncated = &weights[..weights.len() / 2];
+    assert!(
+        TrajGenerator::load(&config, truncated, &device).is_err(),
+        "truncated weights"
+    );
+    assert!(
+        TrajGenerator::load(&config, b"", &device).is_err(),
+        "empty weights"
+    );
+    assert!(
+        TrajGenerator::load(b"{not json", &weights, &device).is_err(),
+        "broken config"
+    );
+    // Another network's weights under this config, and this config's under another network.
+    let hand = (
+        shipped("hand", "config.json"),
+        shipped("hand", "weights.bpk"),
+    );
+    assert!(
+        TrajGenerator::load(&config, &hand.1, &device).is_err(),
+        "hand weights as traj"
+    );
+    assert!(
+        HandGenerator::load(&config, &weights, &device).is_err(),
+        "traj config as hand"
+    );
+    assert!(
+        ContactPredictor::load(&hand.0, &hand.1, &device).is_err(),
+        "hand files as contact"
+    );
+    // A config that asks for another size than the weights hold.
+    let wider = String::from_utf8(config.clone()).unwrap().replacen(
+        "\"base_channels\": 64",
+        "\"base_channels\": 96",
+        1,
+    );
+    assert_ne!(
+        wider.as_bytes(),
+        config.as_slice(),
+        "the config names its channel count"
+    );
+    assert!(
+        TrajGenerator::load(wider.as_bytes(), &weights, &device).is_err(),
+        "shape mismatch"
+    );
 }
