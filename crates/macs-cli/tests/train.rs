@@ -134,3 +134,59 @@ fn a_run_killed_mid_training_resumes_to_the_same_weights() {
         "one row per step, none repeated"
     );
 }
+
+#[test]
+fn broken_datasets_are_refused_with_the_file_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let (ok, _, stderr) = macs(dir.path(), &CAPTURE);
+    assert!(ok, "{stderr}");
+    // A second capture with longer clips, to borrow a clip of another shape from.
+    let mut longer = CAPTURE;
+    longer[2] = "longer";
+    longer[4] = "10";
+    let (ok, _, stderr) = macs(dir.path(), &longer);
+    assert!(ok, "{stderr}");
+
+    let clips = |data: &str| -> Vec<std::path::PathBuf> {
+        let mut clips: Vec<_> = std::fs::read_dir(dir.path().join(data).join("clips"))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .collect();
+        clips.sort();
+        clips
+    };
+    let train = || {
+        macs(
+            dir.path(),
+            &[
+                "train", "traj", "--data", "data", "--out", "runs", "--steps", "1",
+            ],
+        )
+    };
+    let victim = clips("data")[0].clone();
+    let name = victim.file_name().unwrap().to_string_lossy().into_owned();
+    let original = std::fs::read(&victim).unwrap();
+
+    std::fs::write(&victim, &original[..original.len() / 2]).unwrap();
+    let (ok, _, stderr) = train();
+    assert!(!ok && stderr.contains(&name), "truncated clip: {stderr}");
+
+    std::fs::copy(&clips("longer")[0], &victim).unwrap();
+    let (ok, _, stderr) = train();
+    assert!(
+        !ok && stderr.contains(&name),
+        "a clip of another length: {stderr}"
+    );
+
+    std::fs::write(&victim, &original).unwrap();
+    let manifest = dir.path().join("data/manifest.json");
+    let text = std::fs::read(&manifest).unwrap();
+    std::fs::write(&manifest, &text[..text.len() / 3]).unwrap();
+    let (ok, _, stderr) = train();
+    assert!(
+        !ok && stderr.contains("manifest.json"),
+        "truncated manifest: {stderr}"
+    );
+    assert!(!dir.path().join("runs/traj/weights.bpk").exists());
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}
