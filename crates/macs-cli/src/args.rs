@@ -195,10 +195,11 @@ pub struct TrainArgs {
     /// paper's Eq. 6).
     #[arg(long, value_enum, default_value_t = PredictArg::Sample)]
     pub predict: PredictArg,
-    /// What the temporal convolutions of traj and hand see beyond a clip's ends: zeros (the
-    /// shipped HandDiff) or the edge frame repeated (the shipped TrajDiff: without the spurious
-    /// accelerations zeros cause at the first and last frames, BENCHMARKS.md).
-    #[arg(long, value_enum, default_value_t = PaddingArg::Zeros)]
+    /// What the temporal convolutions of traj and hand see beyond a clip's ends: the edge
+    /// frame repeated (the default, and the shipped networks': zeros cause spurious object
+    /// accelerations and bone-length excursions at the first and last frames, BENCHMARKS.md)
+    /// or zeros.
+    #[arg(long, value_enum, default_value_t = PaddingArg::Edge)]
     pub frame_padding: PaddingArg,
     /// Print a JSON summary instead of text.
     #[arg(long)]
