@@ -33,7 +33,7 @@ impl OrbitCamera {
         let radius_m = radius_m.max(0.05);
         Self {
             target: center,
-            distance_m: (radius_m / (FOV_Y_RAD / 2.0).tan() * 1.15)
+            distance_m: (radius_m / (FOV_Y_RAD / 2.0).tan() * 1.25)
                 .clamp(DISTANCE_RANGE_M.0, DISTANCE_RANGE_M.1),
             yaw_rad: std::f32::consts::PI - 0.55,
             pitch_rad: 0.3,

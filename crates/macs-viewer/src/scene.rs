@@ -170,8 +170,8 @@ impl ClipGeometry {
         &self.motion.hands[frame].diagnostics
     }
 
-    /// Centre and radius of a sphere holding the object's path and the hands' keypoints, for
-    /// framing the camera.
+    /// Centre and radius of a sphere holding the object along its whole path (its centre's
+    /// path widened by its size) and the hands' keypoints, for framing the camera.
     pub fn bounds(&self) -> (Vec3, f32) {
         let points: Vec<Vec3> = self
             .motion
@@ -190,7 +190,7 @@ impl ClipGeometry {
             .iter()
             .map(|p| p.distance(centre))
             .fold(0.0, f32::max);
-        (centre, radius + self.motion.object.size_m() as f32 / 2.0)
+        (centre, radius + self.motion.object.size_m() as f32)
     }
 
     /// The scene at `time_s` seconds.
