@@ -6,10 +6,9 @@
 mod common;
 
 use std::path::Path;
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::process::Command;
 
-use common::macs;
+use common::{kill_when, macs};
 use macs::export::MotionRecord;
 
 /// Nothing but `keep` in `dir`: a refused run left no partial or temporary file.
@@ -218,23 +217,7 @@ fn a_batch_killed_mid_run_resumes_with_only_the_missing_clips() {
         names.sort();
         names
     };
-    let mut child = Command::new(env!("CARGO_BIN_EXE_macs"))
-        .args(args)
-        .current_dir(dir.path())
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let start = Instant::now();
-    while clips(dir.path()).is_empty() {
-        assert!(
-            start.elapsed() < Duration::from_secs(300),
-            "no clip written"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    child.kill().unwrap(); // SIGKILL: no destructor, no cleanup
-    child.wait().unwrap();
+    kill_when(dir.path(), &args, || !clips(dir.path()).is_empty());
     let survivors = clips(dir.path());
     assert!(
         survivors.len() < 6,

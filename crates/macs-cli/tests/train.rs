@@ -3,10 +3,7 @@
 
 mod common;
 
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
-
-use common::macs;
+use common::{kill_when, macs};
 
 const CAPTURE: [&str; 13] = [
     "capture",
@@ -89,24 +86,15 @@ fn a_run_killed_mid_training_resumes_to_the_same_weights() {
     assert!(ok, "{stderr}");
 
     let state = dir.path().join("killed/traj/checkpoint/state.json");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_macs"))
-        .args(args("killed"))
-        .current_dir(dir.path())
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let start = Instant::now();
-    while !state.exists() {
-        assert!(
-            start.elapsed() < Duration::from_secs(300),
-            "no checkpoint written"
-        );
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    std::thread::sleep(Duration::from_millis(150));
-    child.kill().unwrap(); // SIGKILL, mid-run
-    child.wait().unwrap();
+    // Killed 150 ms after the first checkpoint: mid-run, among checkpoints ~50 ms apart.
+    let first_checkpoint = std::cell::OnceCell::new();
+    kill_when(dir.path(), &args("killed"), || {
+        state.exists()
+            && first_checkpoint
+                .get_or_init(std::time::Instant::now)
+                .elapsed()
+                > std::time::Duration::from_millis(150)
+    });
     assert!(
         !dir.path().join("killed/traj/weights.bpk").exists(),
         "killed before the end: nothing to test otherwise"
