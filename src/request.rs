@@ -94,7 +94,7 @@ impl ObjectShape {
     /// [`PipelineError::Object`] for an invalid mass, [`PipelineError::Mesh`] for a mesh file
     /// that cannot be read.
     pub fn build(&self, mass_kg: f64) -> Result<Object, PipelineError> {
-        let object = match self {
+        let built = match self {
             ObjectShape::Sphere => Object::sphere(DEFAULT_OBJECT_RADIUS_M, mass_kg),
             ObjectShape::Box => Object::cuboid(DVec3::splat(0.08), mass_kg),
             ObjectShape::Cone => Object::cone(0.08, 0.2, mass_kg),
@@ -106,14 +106,16 @@ impl ObjectShape {
                         source,
                     }
                 })?;
-                check_holdable(path, &mesh)?;
+                check_closed(path, &mesh)?;
                 let name = path
                     .file_stem()
                     .map_or("mesh".into(), |s| s.to_string_lossy().into_owned());
-                Object::from_mesh(name, mesh, mass_kg)
+                let object = Object::from_mesh(name, mesh, mass_kg)?;
+                check_hand_sized(path, &object)?;
+                return Ok(object);
             }
         };
-        Ok(object?)
+        Ok(built?)
     }
 
     /// Whether this is the object the networks were trained on; every other shape gets the
@@ -127,53 +129,69 @@ impl ObjectShape {
 /// marble to an armful. A mesh outside them is usually in other units (millimetres).
 const HOLDABLE_RADIUS_M: std::ops::RangeInclusive<f64> = 0.01..=1.0;
 
-/// Refuses a user's mesh that the fit cannot work with: signed distances (inside or outside
-/// the object) need a closed, manifold, consistently wound surface, and the hands need an
-/// object of hand size. Degenerate triangles are tolerated (the queries skip them).
-fn check_holdable(path: &std::path::Path, mesh: &TriMesh) -> Result<(), PipelineError> {
-    let unusable = |reason: String| PipelineError::UnusableMesh {
+fn unusable(path: &std::path::Path, reason: String) -> PipelineError {
+    PipelineError::UnusableMesh {
         path: path.to_path_buf(),
         reason,
-    };
+    }
+}
+
+/// Refuses a user's mesh that the fit cannot work with: signed distances (inside or outside
+/// the object) need a closed, manifold, consistently wound surface. Degenerate triangles are
+/// tolerated (the queries skip them).
+fn check_closed(path: &std::path::Path, mesh: &TriMesh) -> Result<(), PipelineError> {
     let topology = mesh.topology();
     if topology.boundary_edges > 0 {
-        return Err(unusable(format!(
-            "it is open ({} edges border a hole); the fit needs a closed surface",
-            topology.boundary_edges
-        )));
+        return Err(unusable(
+            path,
+            format!(
+                "it is open ({} edges border a hole); the fit needs a closed surface",
+                topology.boundary_edges
+            ),
+        ));
     }
     if topology.non_manifold_edges > 0 || topology.non_manifold_vertices > 0 {
-        return Err(unusable(format!(
-            "it is not manifold ({} edges shared by more than two triangles, {} pinched vertices)",
-            topology.non_manifold_edges, topology.non_manifold_vertices
-        )));
+        return Err(unusable(
+            path,
+            format!(
+                "it is not manifold ({} edges shared by more than two triangles, {} pinched vertices)",
+                topology.non_manifold_edges, topology.non_manifold_vertices
+            ),
+        ));
     }
     if topology.inconsistent_orientation_edges > 0 {
-        return Err(unusable(format!(
-            "its triangles are not consistently wound ({} edges), so inside and outside are undefined",
-            topology.inconsistent_orientation_edges
-        )));
+        return Err(unusable(
+            path,
+            format!(
+                "its triangles are not consistently wound ({} edges), so inside and outside are undefined",
+                topology.inconsistent_orientation_edges
+            ),
+        ));
     }
     if mesh.signed_volume() <= 0.0 {
         return Err(unusable(
+            path,
             "it is inside out (its triangles wind clockwise seen from outside)".into(),
         ));
     }
-    let centroid = mesh.positions().iter().sum::<DVec3>() / mesh.positions().len() as f64;
-    let radius_m = mesh
-        .positions()
-        .iter()
-        .map(|p| p.distance(centroid))
-        .fold(0.0, f64::max);
-    if !HOLDABLE_RADIUS_M.contains(&radius_m) {
-        return Err(unusable(format!(
+    Ok(())
+}
+
+/// Refuses an object no pair of hands can hold ([`HOLDABLE_RADIUS_M`]).
+fn check_hand_sized(path: &std::path::Path, object: &Object) -> Result<(), PipelineError> {
+    let radius_m = object.size_m();
+    if HOLDABLE_RADIUS_M.contains(&radius_m) {
+        return Ok(());
+    }
+    Err(unusable(
+        path,
+        format!(
             "it is {:.3} m from its centre to its farthest point; hands hold {}–{} m (is it in metres?)",
             radius_m,
             HOLDABLE_RADIUS_M.start(),
             HOLDABLE_RADIUS_M.end()
-        )));
-    }
-    Ok(())
+        ),
+    ))
 }
 
 /// How the two diffusion models are sampled.

@@ -122,6 +122,8 @@ pub struct ClipGeometry {
     object_normals: Vec<Vec3>,
     skin: [f32; 4],
     object: [f32; 4],
+    /// See [`ClipGeometry::bounds`]; computed once, since every frame asks.
+    bounds: (Vec3, f32),
 }
 
 /// Corners whose smooth normal differs from their face's by more than this are drawn with the
@@ -155,6 +157,7 @@ impl ClipGeometry {
             object_normals,
             skin: linear(SKIN_SRGB),
             object: linear(OBJECT_SRGB),
+            bounds: motion_bounds(&motion),
             motion,
         }
     }
@@ -171,26 +174,9 @@ impl ClipGeometry {
     }
 
     /// Centre and radius of a sphere holding the object along its whole path (its centre's
-    /// path widened by its size) and the hands' keypoints, for framing the camera.
+    /// path widened by its size) and the hands' keypoints, for framing the camera and the grid.
     pub fn bounds(&self) -> (Vec3, f32) {
-        let points: Vec<Vec3> = self
-            .motion
-            .object_poses
-            .iter()
-            .map(|p| to_f32(p.translation))
-            .chain(
-                self.motion
-                    .keypoints
-                    .iter()
-                    .flat_map(|frame| frame.iter().flatten().copied().map(to_f32)),
-            )
-            .collect();
-        let centre = points.iter().copied().sum::<Vec3>() / points.len().max(1) as f32;
-        let radius = points
-            .iter()
-            .map(|p| p.distance(centre))
-            .fold(0.0, f32::max);
-        (centre, radius + self.motion.object.size_m() as f32)
+        self.bounds
     }
 
     /// The scene at `time_s` seconds.
@@ -274,6 +260,26 @@ impl ClipGeometry {
         }
         geometry
     }
+}
+
+fn motion_bounds(motion: &Motion) -> (Vec3, f32) {
+    let points: Vec<Vec3> = motion
+        .object_poses
+        .iter()
+        .map(|p| to_f32(p.translation))
+        .chain(
+            motion
+                .keypoints
+                .iter()
+                .flat_map(|frame| frame.iter().flatten().copied().map(to_f32)),
+        )
+        .collect();
+    let centre = points.iter().copied().sum::<Vec3>() / points.len().max(1) as f32;
+    let radius = points
+        .iter()
+        .map(|p| p.distance(centre))
+        .fold(0.0, f32::max);
+    (centre, radius + motion.object.size_m() as f32)
 }
 
 /// A drawn path's segments, for the overlay of draw mode.
