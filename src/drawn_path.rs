@@ -4,31 +4,63 @@ use std::path::Path;
 
 use crate::PipelineError;
 
-/// The points of a drawn path: `path` is a JSON array of `[x, y, z]` when it ends in `.json`,
-/// otherwise CSV with one `x,y,z` per line (blank lines and `#` comments skipped). Metres,
-/// world frame. Whether the points make a followable path is [`crate::Pipeline::synthesize`]'s
-/// check, not this one's.
+/// How a drawn path is written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PathFormat {
+    /// One `x,y,z` per line; blank lines and `#` comments skipped.
+    Csv,
+    /// A JSON array of `[x, y, z]`.
+    Json,
+}
+
+impl PathFormat {
+    /// JSON for a `.json` file (any case), CSV otherwise.
+    pub fn of(path: &Path) -> PathFormat {
+        if path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("json"))
+        {
+            PathFormat::Json
+        } else {
+            PathFormat::Csv
+        }
+    }
+}
+
+/// The points of a drawn path in the file `path`, in the format its extension names
+/// ([`PathFormat::of`]). Metres, world frame. Whether the points make a followable path is
+/// [`crate::Pipeline::synthesize`]'s check, not this one's.
 ///
 /// # Errors
 ///
 /// [`PipelineError::Read`] when the file cannot be read, [`PipelineError::InvalidTrajectory`]
-/// naming the line that is not three numbers (or why the JSON does not parse).
+/// naming the file and the line that is not three numbers (or why the JSON does not parse).
 pub fn read_drawn_path(path: &Path) -> Result<Vec<[f64; 3]>, PipelineError> {
     let text = std::fs::read_to_string(path).map_err(|source| PipelineError::Read {
         path: path.to_path_buf(),
         source,
     })?;
-    let json = path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("json"));
-    let parsed = if json {
-        serde_json::from_str(&text).map_err(|e| format!("expected a JSON array of [x, y, z]: {e}"))
-    } else {
-        parse_csv(&text)
-    };
-    parsed.map_err(|reason| PipelineError::InvalidTrajectory {
+    parse(&text, PathFormat::of(path)).map_err(|reason| PipelineError::InvalidTrajectory {
         reason: format!("{}: {reason}", path.display()),
     })
+}
+
+/// The points of a drawn path written as `text` in `format`.
+///
+/// # Errors
+///
+/// [`PipelineError::InvalidTrajectory`] naming the line that is not three numbers (or why the
+/// JSON does not parse).
+pub fn parse_drawn_path(text: &str, format: PathFormat) -> Result<Vec<[f64; 3]>, PipelineError> {
+    parse(text, format).map_err(|reason| PipelineError::InvalidTrajectory { reason })
+}
+
+fn parse(text: &str, format: PathFormat) -> Result<Vec<[f64; 3]>, String> {
+    match format {
+        PathFormat::Json => serde_json::from_str(text)
+            .map_err(|e| format!("expected a JSON array of [x, y, z]: {e}")),
+        PathFormat::Csv => parse_csv(text),
+    }
 }
 
 fn parse_csv(text: &str) -> Result<Vec<[f64; 3]>, String> {

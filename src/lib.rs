@@ -52,7 +52,7 @@ mod stage;
 mod test_support;
 pub mod weights;
 
-pub use drawn_path::read_drawn_path;
+pub use drawn_path::{PathFormat, parse_drawn_path, read_drawn_path};
 pub use error::PipelineError;
 pub use motion::{Motion, MotionSample, StageTimings};
 pub use pipeline::{ACCEPTED_MASS_KG, FPS, Pipeline, TRUSTED_MASS_KG};

@@ -6,10 +6,37 @@
 //! tensor against the config; a mismatch is an error, not a silently different model.
 
 use macs_core::burn::tensor::Device;
-use macs_core::nets::{
-    ContactPredictor, HandGenerator, NetError, RatioNet, RatioNetConfig, TrajGenerator,
-    load_weights, parse_config,
-};
+use macs_core::nets::{ContactPredictor, HandGenerator, NetError, RatioNet, TrajGenerator};
+
+/// One shipped network's files.
+#[derive(Debug, Clone, Copy)]
+pub struct NetworkFiles {
+    /// Its folder under `assets/weights/` (`traj`, `hand`, `contact`, `ratio`).
+    pub name: &'static str,
+    /// `config.json`.
+    pub config_json: &'static [u8],
+    /// `weights.bpk`.
+    pub weights: &'static [u8],
+}
+
+macro_rules! shipped {
+    ($name:literal) => {
+        NetworkFiles {
+            name: $name,
+            config_json: include_bytes!(concat!("../assets/weights/", $name, "/config.json")),
+            weights: include_bytes!(concat!("../assets/weights/", $name, "/weights.bpk")),
+        }
+    };
+}
+
+const TRAJ: NetworkFiles = shipped!("traj");
+const HAND: NetworkFiles = shipped!("hand");
+const CONTACT: NetworkFiles = shipped!("contact");
+const RATIO: NetworkFiles = shipped!("ratio");
+
+/// The four shipped networks' files, for tools that handle them as bytes (the fuzz targets
+/// pair a mutated file with its valid partner).
+pub const FILES: [NetworkFiles; 4] = [TRAJ, HAND, CONTACT, RATIO];
 
 /// The shipped TrajDiff: object trajectories from mass and action.
 ///
@@ -29,11 +56,7 @@ use macs_core::nets::{
 /// # Ok::<(), macs::core::nets::NetError>(())
 /// ```
 pub fn trajectory_generator(device: &Device) -> Result<TrajGenerator, NetError> {
-    TrajGenerator::load(
-        include_bytes!("../assets/weights/traj/config.json"),
-        include_bytes!("../assets/weights/traj/weights.bpk"),
-        device,
-    )
+    TrajGenerator::load(TRAJ.config_json, TRAJ.weights, device)
 }
 
 /// The shipped RatioNet: the mass-dependent timing of a drawn path ([`RatioNet::ntt`]).
@@ -42,15 +65,7 @@ pub fn trajectory_generator(device: &Device) -> Result<TrajGenerator, NetError> 
 ///
 /// [`NetError`] if the embedded files do not load.
 pub fn ratio_net(device: &Device) -> Result<RatioNet, NetError> {
-    let config: RatioNetConfig = parse_config(
-        include_bytes!("../assets/weights/ratio/config.json"),
-        "ratio",
-    )?;
-    load_weights(
-        config.init(device),
-        include_bytes!("../assets/weights/ratio/weights.bpk"),
-        "ratio",
-    )
+    RatioNet::load(RATIO.config_json, RATIO.weights, device)
 }
 
 /// The shipped ConNet: per-vertex contact probabilities of both hands from their keypoints
@@ -60,11 +75,7 @@ pub fn ratio_net(device: &Device) -> Result<RatioNet, NetError> {
 ///
 /// [`NetError`] if the embedded files do not load.
 pub fn contact_predictor(device: &Device) -> Result<ContactPredictor, NetError> {
-    ContactPredictor::load(
-        include_bytes!("../assets/weights/contact/config.json"),
-        include_bytes!("../assets/weights/contact/weights.bpk"),
-        device,
-    )
+    ContactPredictor::load(CONTACT.config_json, CONTACT.weights, device)
 }
 
 /// The shipped HandDiff: both hands' keypoints along an object trajectory, for a mass and
@@ -74,9 +85,5 @@ pub fn contact_predictor(device: &Device) -> Result<ContactPredictor, NetError> 
 ///
 /// [`NetError`] if the embedded files do not load.
 pub fn hand_generator(device: &Device) -> Result<HandGenerator, NetError> {
-    HandGenerator::load(
-        include_bytes!("../assets/weights/hand/config.json"),
-        include_bytes!("../assets/weights/hand/weights.bpk"),
-        device,
-    )
+    HandGenerator::load(HAND.config_json, HAND.weights, device)
 }

@@ -24,6 +24,7 @@ use burn::tensor::{Device, Tensor, TensorData};
 use super::activation::elu;
 use super::readback::floats;
 use super::seeded::SeededInit;
+use super::weights::{load_weights, parse_config};
 use super::{NetError, RatioInput, assemble_ntt, ratio_input_width};
 
 /// Everything that defines a RatioNet besides its weights. No data statistics: its inputs are
@@ -99,6 +100,18 @@ impl RatioNetConfig {
 }
 
 impl RatioNet {
+    /// Loads a trained RatioNet from the `config.json` and `weights.bpk` bytes that `macs train
+    /// ratio` writes, onto `device`.
+    ///
+    /// # Errors
+    ///
+    /// [`NetError::Config`] for a malformed config, [`NetError::Weights`] for weights that do
+    /// not fit it.
+    pub fn load(config_json: &[u8], weights: &[u8], device: &Device) -> Result<Self, NetError> {
+        let config: RatioNetConfig = parse_config(config_json, "ratio")?;
+        load_weights(config.init(device), weights, "ratio")
+    }
+
     /// The ratio updates r `[batch, N]`, each in (0, 1), for inputs `[batch, 3 N_fix + 2]` laid
     /// out as [`RatioInput::features`].
     pub fn forward(&self, input: Tensor<2>) -> Tensor<2> {
