@@ -128,6 +128,11 @@ pub struct EvalArgs {
     /// from --weights are the shipped ones.
     #[arg(long)]
     pub cascade: bool,
+    /// Also measure Table 1 (diversity and multimodality of TrajDiff + HandDiff, and of the
+    /// VAE and VAE-GAN baselines where --weights has them) and the mass probe, with the
+    /// recognisers in --weights (`macs train recognizers`).
+    #[arg(long)]
+    pub variety: bool,
     /// Also write the Markdown report here.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -235,8 +240,17 @@ pub enum ModelArg {
     Contact,
     /// RatioNet: the mass-dependent timing along a drawn path.
     Ratio,
-    /// All networks, one after another.
+    /// All four networks of the cascade, one after another.
     All,
+    /// The evaluation's three recognisers (hands, trajectory, whole motion: action and mass of
+    /// a motion, trained on ground truth only), which `macs eval` measures diversity and the
+    /// mass probe with. Not part of `all`.
+    Recognizers,
+    /// The VAE baseline of the paper, for trajectories and for hands (two networks, into
+    /// OUT/vae_traj and OUT/vae_hand). Not part of `all`.
+    Vae,
+    /// The VAE-GAN baseline, likewise (OUT/vaegan_traj, OUT/vaegan_hand). Not part of `all`.
+    Vaegan,
 }
 
 /// HandDiff's architecture on the command line.

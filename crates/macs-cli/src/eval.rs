@@ -25,6 +25,7 @@ use macs::SamplerChoice;
 use crate::args::{EvalArgs, SamplerArg};
 use crate::clips::load_clips;
 use crate::eval_cascade::{self, CascadeRow};
+use crate::eval_variety::{self, VarietyReport, VarietySettings};
 use crate::network_files::read_network;
 
 /// One training mass of the trajectory table.
@@ -53,6 +54,7 @@ struct Report {
     trajectories: Vec<TrajRow>,
     cascade: Option<Vec<CascadeRow>>,
     cascade_networks: Vec<String>,
+    variety: Option<VarietyReport>,
 }
 
 pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
@@ -80,18 +82,7 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         .into_iter()
         .map(|(mass, _)| mass)
         .collect();
-    let requests: Vec<MotionRequest> = masses
-        .iter()
-        .flat_map(|&mass_kg| {
-            Action::ALL.into_iter().flat_map(move |action| {
-                let request = MotionRequest {
-                    mass_kg,
-                    action: Some(action),
-                };
-                std::iter::repeat_n(request, args.samples)
-            })
-        })
-        .collect();
+    let requests = condition_grid(&masses, args.samples);
     let generate = |model: &TrajGenerator| -> anyhow::Result<Vec<Vec<DVec3>>> {
         let sample = model.sample(&requests, frames, args.seed, &sampler, &device)?;
         let poses = model.poses(sample)?;
@@ -151,6 +142,18 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     } else {
         (None, Vec::new())
     };
+    let variety = if args.variety {
+        let settings = VarietySettings {
+            weights: &args.weights,
+            samples: args.samples,
+            seed: args.seed,
+            sampler,
+            options: Default::default(),
+        };
+        Some(eval_variety::evaluate(&truth, &masses, &settings)?)
+    } else {
+        None
+    };
     let report = Report {
         data: args.data.display().to_string(),
         weights: args.weights.display().to_string(),
@@ -160,10 +163,14 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         trajectories: rows,
         cascade,
         cascade_networks,
+        variety,
     };
     let mut markdown = markdown(&report);
     if let Some(rows) = &report.cascade {
         markdown.push_str(&eval_cascade::markdown(rows, &report.cascade_networks));
+    }
+    if let Some(variety) = &report.variety {
+        markdown.push_str(&eval_variety::markdown(variety));
     }
     print!("{markdown}");
     if let Some(path) = &args.out {
@@ -173,6 +180,22 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         write_atomic(path, &serde_json::to_vec_pretty(&report)?, true)?;
     }
     Ok(())
+}
+
+/// `samples` requests for every mass of `masses` and every action, mass-major.
+pub fn condition_grid(masses: &[f64], samples: usize) -> Vec<MotionRequest> {
+    masses
+        .iter()
+        .flat_map(|&mass_kg| {
+            Action::ALL.into_iter().flat_map(move |action| {
+                let request = MotionRequest {
+                    mass_kg,
+                    action: Some(action),
+                };
+                std::iter::repeat_n(request, samples)
+            })
+        })
+        .collect()
 }
 
 /// Mean per-track peak speed and peak acceleration (over all frames: a generated trajectory

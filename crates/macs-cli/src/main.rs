@@ -5,6 +5,7 @@ mod capture;
 mod clips;
 mod eval;
 mod eval_cascade;
+mod eval_variety;
 mod generate;
 mod hand;
 mod network_files;

@@ -8,9 +8,11 @@ use macs::core::burn::tensor::Device;
 use macs::core::data::Split;
 use macs::core::diffusion::Prediction;
 use macs::core::nets::{
-    ConNetConfig, ContactDataStats, ContactTraining, FramePadding, HandArchitecture, HandDataStats,
-    HandDiffConfig, HandLossWeights, HandTraining, RatioNetConfig, RatioTraining, Trainable,
-    TrajDataStats, TrajDiffConfig, TrajLossWeights, TrajTraining,
+    BaselineConfig, BaselineKind, BaselineTarget, BaselineTraining, ConNetConfig, ContactDataStats,
+    ContactTraining, FramePadding, HandArchitecture, HandDataStats, HandDiffConfig,
+    HandLossWeights, HandTraining, RatioNetConfig, RatioTraining, RecognizerConfig,
+    RecognizerInput, RecognizerTraining, Trainable, TrajDataStats, TrajDiffConfig, TrajLossWeights,
+    TrajTraining,
 };
 use macs::core::training::{LossLog, RunSettings, RunSummary, StepReport, train};
 
@@ -25,6 +27,8 @@ enum Network {
     Hand,
     Contact,
     Ratio,
+    Recognizer(RecognizerInput),
+    Baseline(BaselineKind, BaselineTarget),
 }
 
 impl Network {
@@ -40,18 +44,30 @@ impl Network {
                 Network::Contact,
                 Network::Ratio,
             ],
+            ModelArg::Recognizers => RecognizerInput::ALL.map(Network::Recognizer).to_vec(),
+            ModelArg::Vae => Network::baselines(BaselineKind::Vae),
+            ModelArg::Vaegan => Network::baselines(BaselineKind::VaeGan),
         }
+    }
+
+    fn baselines(kind: BaselineKind) -> Vec<Network> {
+        [BaselineTarget::Trajectory, BaselineTarget::Hands]
+            .map(|target| Network::Baseline(kind, target))
+            .to_vec()
     }
 
     /// Whether the network can be trained without mass conditioning (`--no-mass`).
     fn has_mass_switch(self) -> bool {
-        matches!(self, Network::Traj | Network::Hand)
+        matches!(self, Network::Traj | Network::Hand | Network::Baseline(..))
     }
 
     /// The defaults of the network's run, sized so that all four train in about two hours on
     /// the two cores of the reference machine (BENCHMARKS.md has the measured step times).
     fn defaults(self) -> Defaults {
         match self {
+            // A baseline gets the training of the diffusion model it stands in for.
+            Network::Baseline(_, BaselineTarget::Trajectory) => Network::Traj.defaults(),
+            Network::Baseline(_, BaselineTarget::Hands) => Network::Hand.defaults(),
             Network::Traj => Defaults {
                 steps: 4000,
                 batch_size: 32,
@@ -72,6 +88,11 @@ impl Network {
                 batch_size: 32,
                 learning_rate: 5e-4,
             },
+            Network::Recognizer(_) => Defaults {
+                steps: 1500,
+                batch_size: 32,
+                learning_rate: 1e-3,
+            },
         }
     }
 }
@@ -90,7 +111,7 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
         );
     }
     if args.no_mass && networks.iter().any(|n| !n.has_mass_switch()) {
-        bail!("--no-mass applies to the diffusion models (traj, hand) only");
+        bail!("--no-mass applies to the generators (traj, hand, vae, vaegan) only");
     }
     let device = match args.device {
         DeviceArg::Flex => Device::flex(),
@@ -142,6 +163,33 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
             Network::Ratio => {
                 let config = RatioNetConfig::new().with_seed(args.seed);
                 let task = RatioTraining::new(config, &clips)?;
+                run_task(&task, &settings, args, &device)?
+            }
+            Network::Recognizer(input) => {
+                let config =
+                    RecognizerConfig::new(input, ContactDataStats::IDENTITY).with_seed(args.seed);
+                let task = RecognizerTraining::new(config, clips.clone())?;
+                run_task(&task, &settings, args, &device)?
+            }
+            Network::Baseline(kind, target) => {
+                // The generator has the width and the λ_geo schedule of the diffusion model
+                // it replaces.
+                let (width, steps) = match target {
+                    BaselineTarget::Trajectory => (64, 300),
+                    BaselineTarget::Hands => (128, 150),
+                };
+                let config = BaselineConfig::new(
+                    kind,
+                    target,
+                    TrajDataStats::IDENTITY,
+                    HandDataStats::IDENTITY,
+                )
+                .with_base_channels(width)
+                .with_reference_steps(steps)
+                .with_mass_conditioned(!args.no_mass)
+                .with_frame_padding(frame_padding)
+                .with_seed(args.seed);
+                let task = BaselineTraining::new(config, clips.clone())?;
                 run_task(&task, &settings, args, &device)?
             }
         };

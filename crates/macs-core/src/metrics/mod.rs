@@ -10,6 +10,9 @@
 //!   [`wasserstein_1`].
 //! - Bone lengths of keypoint sequences ([`BoneLengths`]) and their deviation from a reference
 //!   set ([`BoneDeviation`], 5 mm tolerance).
+//! - Diversity and multimodality (Table 1): [`variety`] of motion-feature vectors, Guo et al.'s
+//!   definitions with repeated seeded draws ([`DiversityOptions`], [`Variety`]).
+//! - The mass probe standing in for the user study: [`heavier_choice_percent`].
 //! - Mass trends ([`mass_trends`]): per-mass peak speed, peak held acceleration and palm
 //!   contact share, and whether they move with mass as physics says ([`TrendStatistic`]).
 //!
@@ -20,7 +23,9 @@
 pub mod acceleration;
 pub mod bones;
 pub mod contact;
+pub mod diversity;
 mod error;
+pub mod mass_probe;
 pub mod mass_trend;
 pub mod motion;
 pub mod plausibility;
@@ -34,7 +39,9 @@ pub use bones::{
 pub use contact::{
     COLLISION_DEPTH_MM, FrameContact, MM_PER_M, TOUCH_DISTANCE_MM, measure_frame, measure_frames,
 };
+pub use diversity::{DiversityOptions, Spread, Variety, variety};
 pub use error::MetricsError;
+pub use mass_probe::heavier_choice_percent;
 pub use mass_trend::{
     ClipTrend, MassTrendPoint, TREND_SLACK, TrendStatistic, group_by_mass, is_monotone, mass_trends,
 };

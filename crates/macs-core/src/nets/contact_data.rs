@@ -115,13 +115,8 @@ pub fn contact_batch<'a>(
     // Checks the clips and frame counts, so the loops below index safely.
     let trajectory = trajectory_batch(clips.iter().copied(), &stats.trajectory, device)?;
     let frames = trajectory.x0.dims()[2];
-    let mut keypoints = Vec::with_capacity(clips.len() * KEYPOINT_CHANNELS * frames);
     let mut targets = Vec::with_capacity(clips.len() * 2 * vertex_count * frames);
     for clip in &clips {
-        let points = clip.keypoints();
-        for channel in 0..KEYPOINT_CHANNELS {
-            keypoints.extend((0..frames).map(|f| points[[f, channel / 3, channel % 3]]));
-        }
         let contacts = clip.contacts();
         for side in Side::BOTH {
             for v in 0..vertex_count {
@@ -129,18 +124,33 @@ pub fn contact_batch<'a>(
             }
         }
     }
-    let batch = clips.len();
-    let keypoints_m: Tensor<3> = Tensor::from_data(
-        TensorData::new(keypoints, [batch, KEYPOINT_CHANNELS, frames]),
-        device,
-    ); // [batch, 126, frames]
-    let targets = TensorData::new(targets, [batch, 2 * vertex_count, frames]);
+    let targets = TensorData::new(targets, [clips.len(), 2 * vertex_count, frames]);
     Ok(ContactBatch {
-        keypoints: stats.normalise_keypoints(keypoints_m), // [batch, 126, frames]
-        trajectory: trajectory.x0,                         // [batch, 21, frames]
-        condition: trajectory.condition,                   // [batch, 7]
-        targets: Tensor::from_data(targets, device),       // [batch, 2V, frames]
+        keypoints: keypoint_batch(&clips, stats, device), // [batch, 126, frames]
+        trajectory: trajectory.x0,                        // [batch, 21, frames]
+        condition: trajectory.condition,                  // [batch, 7]
+        targets: Tensor::from_data(targets, device),      // [batch, 2V, frames]
     })
+}
+
+/// The object-relative keypoints of `clips` (all of one frame count, checked by the caller),
+/// normalised with `stats`, `[batch, 126, frames]`.
+pub(crate) fn keypoint_batch(
+    clips: &[&Clip],
+    stats: &ContactDataStats,
+    device: &Device,
+) -> Tensor<3> {
+    let frames = clips.first().map_or(0, |clip| clip.frames());
+    let mut keypoints = Vec::with_capacity(clips.len() * KEYPOINT_CHANNELS * frames);
+    for clip in clips {
+        let points = clip.keypoints();
+        for channel in 0..KEYPOINT_CHANNELS {
+            keypoints.extend((0..frames).map(|f| points[[f, channel / 3, channel % 3]]));
+        }
+    }
+    let shape = [clips.len(), KEYPOINT_CHANNELS, frames];
+    let metres: Tensor<3> = Tensor::from_data(TensorData::new(keypoints, shape), device);
+    stats.normalise_keypoints(metres) // [batch, 126, frames]
 }
 
 /// Every clip has `vertex_count` vertices per hand.

@@ -51,6 +51,15 @@ pub enum NetError {
         /// The shape given.
         got: Vec<usize>,
     },
+    /// A baseline was asked for what the other kind generates (hands of a trajectory
+    /// baseline, or the reverse).
+    #[error("this baseline generates {got}, not {expected}")]
+    WrongBaseline {
+        /// What was asked for (`traj` or `hand`).
+        expected: &'static str,
+        /// What it generates.
+        got: &'static str,
+    },
     /// A value that should be finite is not (a diverged model, a corrupt statistic).
     #[error("{quantity} is {value}, which is not finite")]
     NonFinite {

@@ -103,37 +103,51 @@ impl HandGenerator {
         let mut predictor = self.config.prediction.predictor(&self.schedule, network);
         let shape = [requests.len(), HAND_CHANNELS, frames];
         let sample = sampler.sample(&self.schedule, &mut predictor, shape, device, seed)?;
-        let values = floats(self.config.hand_stats.denormalise(sample))?; // [batch, 126, frames]
-        if let Some(&bad) = values.iter().find(|v| !v.is_finite()) {
-            return Err(NetError::NonFinite {
-                quantity: "sampled keypoints",
-                value: bad.into(),
-            });
-        }
-        let at = |b: usize, channel: usize, f: usize| {
-            f64::from(values[(b * HAND_CHANNELS + channel) * frames + f])
-        };
-        Ok(tracks
-            .iter()
-            .enumerate()
-            .map(|(b, track)| {
-                track
-                    .iter()
-                    .enumerate()
-                    .map(|(f, pose)| {
-                        std::array::from_fn(|side| {
-                            std::array::from_fn(|j| {
-                                let k = 3 * (side * KEYPOINT_COUNT + j);
-                                let local =
-                                    DVec3::new(at(b, k, f), at(b, k + 1, f), at(b, k + 2, f));
-                                pose.translation + local
-                            })
+        keypoints_along(self.config.hand_stats.denormalise(sample), tracks)
+    }
+}
+
+/// The world keypoints per track and frame of object-relative keypoints `relative`
+/// `[tracks, 126, frames]` in metres: each frame's object centre added back.
+///
+/// # Errors
+///
+/// [`NetError::NonFinite`] when a value is not finite, [`NetError::TensorData`] when the
+/// tensor cannot be read.
+pub(crate) fn keypoints_along(
+    relative: Tensor<3>,
+    tracks: &[&[RigidTransform]],
+) -> Result<Vec<Vec<FrameKeypoints>>, NetError> {
+    let frames = relative.dims()[2];
+    let values = floats(relative)?; // [batch, 126, frames]
+    if let Some(&bad) = values.iter().find(|v| !v.is_finite()) {
+        return Err(NetError::NonFinite {
+            quantity: "sampled keypoints",
+            value: bad.into(),
+        });
+    }
+    let at = |b: usize, channel: usize, f: usize| {
+        f64::from(values[(b * HAND_CHANNELS + channel) * frames + f])
+    };
+    Ok(tracks
+        .iter()
+        .enumerate()
+        .map(|(b, track)| {
+            track
+                .iter()
+                .enumerate()
+                .map(|(f, pose)| {
+                    std::array::from_fn(|side| {
+                        std::array::from_fn(|j| {
+                            let k = 3 * (side * KEYPOINT_COUNT + j);
+                            let local = DVec3::new(at(b, k, f), at(b, k + 1, f), at(b, k + 2, f));
+                            pose.translation + local
                         })
                     })
-                    .collect()
-            })
-            .collect())
-    }
+                })
+                .collect()
+        })
+        .collect())
 }
 
 #[cfg(test)]

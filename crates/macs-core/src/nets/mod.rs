@@ -8,7 +8,10 @@
 //!   [`HandGenerator`] to sample a trained one);
 //! - ConNet (Sec. 3.2): per-vertex contact probabilities ([`ConNet`], [`ContactPredictor`]);
 //! - RatioNet and the NTT (Sec. 3.3.2): the mass-dependent timing of a drawn path
-//!   ([`RatioNet`], [`assemble_ntt`]).
+//!   ([`RatioNet`], [`assemble_ntt`]);
+//! - the evaluation's recogniser: action and mass of a whole motion, trained on ground truth,
+//!   whose features measure diversity ([`Recognizer`]);
+//! - the paper's VAE and VAE-GAN baselines in place of TrajDiff or HandDiff ([`Baseline`]).
 //!
 //! Burn 0.22 modules without a backend parameter: build on `Device::flex()` to sample and on
 //! `Device::flex().autodiff()` to train. Weights are initialised from the config's seed, not
@@ -16,6 +19,9 @@
 //! config (JSON) and its Burn record; [`load_weights`] checks one against the other.
 
 mod activation;
+mod baseline;
+mod baseline_generate;
+mod baseline_train;
 mod contact_data;
 mod contact_loss;
 mod contact_net;
@@ -36,6 +42,8 @@ mod ratio_loss;
 mod ratio_net;
 mod ratio_train;
 mod readback;
+mod recognizer;
+mod recognizer_train;
 mod residual1d;
 mod residual2d;
 mod seeded;
@@ -51,8 +59,12 @@ mod traj_train;
 mod unet1d;
 mod unet2d;
 mod upsample;
+mod vae1d;
 mod weights;
 
+pub use baseline::{Baseline, BaselineConfig, BaselineKind, BaselineTarget, Discriminator};
+pub use baseline_generate::BaselineGenerator;
+pub use baseline_train::{BaselineTraining, kl_divergence};
 pub use contact_data::{
     CONTACT_INPUT_CHANNELS, ContactBatch, ContactDataStats, KEYPOINT_CHANNELS, contact_batch,
     positive_fraction,
@@ -79,6 +91,11 @@ pub use ratio_data::{
 pub use ratio_loss::{RatioLoss, RatioLossValues, ratio_loss};
 pub use ratio_net::{RatioNet, RatioNetConfig};
 pub use ratio_train::{RatioTraining, ratio_train_step};
+pub use recognizer::{Recognition, Recognizer, RecognizerConfig, RecognizerInput};
+pub use recognizer_train::{
+    RecognizerBatch, RecognizerLoss, RecognizerTraining, action_accuracy, recognizer_batch,
+    recognizer_loss,
+};
 pub use residual1d::{FramePadding, ResidualBlock1d};
 pub use residual2d::ResidualBlock2d;
 pub use trainable::Trainable;
@@ -90,4 +107,5 @@ pub use traj_sample::{traj_from_sample, trajectory_from_poses};
 pub use traj_train::{TrajTraining, train_step};
 pub use unet1d::{UNet1d, UNet1dConfig};
 pub use unet2d::{UNet2d, UNet2dConfig};
+pub use vae1d::{Posterior, Vae1d, Vae1dConfig};
 pub use weights::{half_precision_weights, load_weights, parse_config};

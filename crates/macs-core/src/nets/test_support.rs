@@ -115,3 +115,21 @@ pub(crate) fn clip_along(mass_kg: f64, action: Action, centres: &[DVec3]) -> Cli
         Array2::from_shape_fn((centres.len(), 3), |(f, c)| centres[f][c] as f32);
     Clip::new(parts).unwrap()
 }
+
+/// A baseline small enough to train in a test.
+pub(crate) fn tiny_baseline(
+    kind: crate::nets::BaselineKind,
+    target: crate::nets::BaselineTarget,
+) -> crate::nets::BaselineConfig {
+    use crate::nets::{BaselineConfig, HandDataStats, TrajDataStats};
+    BaselineConfig::new(
+        kind,
+        target,
+        TrajDataStats::IDENTITY,
+        HandDataStats::IDENTITY,
+    )
+    .with_base_channels(8)
+    .with_latent_channels(4)
+    .with_discriminator_channels(8)
+    .with_reference_steps(50)
+}

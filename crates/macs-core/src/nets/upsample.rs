@@ -14,6 +14,12 @@ pub(crate) fn upsample_to<const D: usize>(x: Tensor<D>, skip: &Tensor<D>) -> Ten
     (2..D).fold(x, |x, axis| double_axis(x, axis, target[axis]))
 }
 
+/// Nearest-neighbour ×2 along the frames of `[batch, channels, n]`, cut to `frames`: for a
+/// decoder that has no skip tensor to take the size from.
+pub(crate) fn upsample_frames(x: Tensor<3>, frames: usize) -> Tensor<3> {
+    double_axis(x, 2, frames) // [batch, channels, frames]
+}
+
 /// Repeats each sample along `axis` twice and keeps the first `target` of the 2n.
 fn double_axis<const D: usize>(x: Tensor<D>, axis: usize, target: usize) -> Tensor<D> {
     let dims = x.dims();

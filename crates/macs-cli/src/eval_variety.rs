@@ -1,0 +1,460 @@
+//! `macs eval`'s Table 1 (diversity and multimodality of hand and trajectory synthesis) and the
+//! mass probe that stands in for the user study, all measured with the recognisers that
+//! `macs train recognizers` fits to ground truth.
+//!
+//! Generated motions skip ConNet and the fit: Table 1 is about the generators (TrajDiff and
+//! HandDiff, or a baseline pair in their place), and the keypoints HandDiff outputs are what the
+//! fit then follows.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use anyhow::{Context, bail};
+use macs::core::action::Action;
+use macs::core::burn::tensor::{Device, Tensor, TensorData};
+use macs::core::data::{Clip, TWO_HAND_KEYPOINTS};
+use macs::core::diffusion::Sampler;
+use macs::core::hand::KEYPOINT_COUNT;
+use macs::core::metrics::{DiversityOptions, Variety, heavier_choice_percent, variety};
+use macs::core::nets::{
+    BaselineGenerator, FrameKeypoints, HandGenerator, KEYPOINT_CHANNELS, MotionRequest,
+    Recognition, Recognizer, RecognizerConfig, RecognizerInput, TrajGenerator, action_accuracy,
+    load_weights, parse_config, recognizer_batch, trajectory_from_poses,
+};
+use macs::core::rotation::RigidTransform;
+use serde::Serialize;
+
+use crate::eval::condition_grid;
+use crate::network_files::read_network;
+
+/// The two masses of the user study's pairs.
+pub const PROBE_MASSES_KG: [f64; 2] = [1.0, 5.0];
+
+/// One source of motions in Table 1.
+#[derive(Debug, Clone, Serialize)]
+pub struct VarietyRow {
+    /// "GT", "Ours", "VAE", "VAE-GAN".
+    pub source: &'static str,
+    /// How many motions were measured.
+    pub motions: usize,
+    /// Hand synthesis: diversity and multimodality of the hand recogniser's features.
+    pub hands: Variety,
+    /// Trajectory synthesis: the same with the trajectory recogniser.
+    pub trajectory: Variety,
+    /// Share of the motions whose action the hand recogniser names right, %.
+    pub hand_action_accuracy_percent: f64,
+    /// The same for the trajectory recogniser, %.
+    pub trajectory_action_accuracy_percent: f64,
+}
+
+/// The mass probe's result.
+#[derive(Debug, Clone, Serialize)]
+pub struct MassProbe {
+    /// Pairs judged (one per action and seed).
+    pub pairs: usize,
+    /// The judge picks the motion generated at 5.0 kg over the one at 1.0 kg, %.
+    pub ours_percent: f64,
+    /// The same judge on held-out ground truth, 2.0 vs 4.9 kg clips of one subject, action
+    /// and take: how good the judge itself is.
+    pub truth_percent: f64,
+    /// Ground-truth pairs judged.
+    pub truth_pairs: usize,
+}
+
+/// Table 1 and the mass probe.
+#[derive(Debug, Clone, Serialize)]
+pub struct VarietyReport {
+    pub rows: Vec<VarietyRow>,
+    pub probe: MassProbe,
+    pub options: DiversityOptions,
+}
+
+/// A generated set of motions: requests, object tracks and world keypoints.
+struct Generated {
+    requests: Vec<MotionRequest>,
+    tracks: Vec<Vec<RigidTransform>>,
+    keypoints: Vec<Vec<FrameKeypoints>>,
+}
+
+/// The trajectory and hand generators of one row.
+enum Generators {
+    Diffusion(Box<TrajGenerator>, Box<HandGenerator>, Sampler),
+    Baseline(Box<BaselineGenerator>, Box<BaselineGenerator>),
+}
+
+impl Generators {
+    fn generate(
+        &self,
+        requests: &[MotionRequest],
+        frames: usize,
+        seed: u64,
+        device: &Device,
+    ) -> anyhow::Result<Generated> {
+        let tracks = match self {
+            Generators::Diffusion(traj, _, sampler) => {
+                traj.poses(traj.sample(requests, frames, seed, sampler, device)?)?
+            }
+            Generators::Baseline(traj, _) => traj.trajectories(requests, frames, seed, device)?,
+        };
+        let views: Vec<&[RigidTransform]> = tracks.iter().map(Vec::as_slice).collect();
+        let hand_seed = seed ^ 0x4a4d;
+        let keypoints = match self {
+            Generators::Diffusion(_, hands, sampler) => {
+                hands.sample(&views, requests, hand_seed, sampler, device)?
+            }
+            Generators::Baseline(_, hands) => hands.hands(&views, requests, hand_seed, device)?,
+        };
+        Ok(Generated {
+            requests: requests.to_vec(),
+            tracks,
+            keypoints,
+        })
+    }
+}
+
+/// The three recognisers.
+struct Judges {
+    hands: (RecognizerConfig, Recognizer),
+    trajectory: (RecognizerConfig, Recognizer),
+    motion: (RecognizerConfig, Recognizer),
+}
+
+impl Judges {
+    fn load(dir: &Path, device: &Device) -> anyhow::Result<Judges> {
+        let load = |input: RecognizerInput| -> anyhow::Result<(RecognizerConfig, Recognizer)> {
+            let name = input.network_name();
+            let Some((json, weights)) = read_network(dir, name)? else {
+                bail!(
+                    "{} has no {name}/weights.bpk: train the recognisers first \
+                     (`macs train recognizers --data … --out {}`)",
+                    dir.display(),
+                    dir.display()
+                );
+            };
+            let config: RecognizerConfig = parse_config(&json, "recognizer")?;
+            let model = load_weights(config.init(device), &weights, "recognizer")?;
+            Ok((config, model))
+        };
+        Ok(Judges {
+            hands: load(RecognizerInput::Hands)?,
+            trajectory: load(RecognizerInput::Trajectory)?,
+            motion: load(RecognizerInput::Both)?,
+        })
+    }
+}
+
+/// What one recogniser makes of ground-truth clips.
+fn recognise_clips(
+    (config, model): &(RecognizerConfig, Recognizer),
+    clips: &[&Clip],
+    device: &Device,
+) -> anyhow::Result<(Recognition, Tensor<2>)> {
+    let batch = recognizer_batch(clips.iter().copied(), &config.stats, device)?;
+    Ok((
+        model.forward(batch.keypoints, batch.trajectory),
+        batch.labels,
+    ))
+}
+
+/// What one recogniser makes of generated motions.
+fn recognise_generated(
+    (config, model): &(RecognizerConfig, Recognizer),
+    generated: &Generated,
+    radius_m: f64,
+    device: &Device,
+) -> anyhow::Result<Recognition> {
+    let views: Vec<&[RigidTransform]> = generated.tracks.iter().map(Vec::as_slice).collect();
+    let trajectory = trajectory_from_poses(&views, radius_m, &config.stats.trajectory, device)?;
+    let frames = trajectory.dims()[2];
+    let mut values = Vec::with_capacity(views.len() * KEYPOINT_CHANNELS * frames);
+    for (track, keypoints) in generated.tracks.iter().zip(&generated.keypoints) {
+        for k in 0..TWO_HAND_KEYPOINTS {
+            let (side, joint) = (k / KEYPOINT_COUNT, k % KEYPOINT_COUNT);
+            for axis in 0..3 {
+                values.extend(
+                    (0..frames)
+                        .map(|f| (keypoints[f][side][joint] - track[f].translation)[axis] as f32),
+                );
+            }
+        }
+    }
+    let shape = [views.len(), KEYPOINT_CHANNELS, frames];
+    let metres: Tensor<3> = Tensor::from_data(TensorData::new(values, shape), device);
+    let keypoints = config.stats.normalise_keypoints(metres);
+    Ok(model.forward(keypoints, trajectory))
+}
+
+fn feature_rows(features: Tensor<2>) -> anyhow::Result<Vec<Vec<f32>>> {
+    let [_, width] = features.dims();
+    let values = features
+        .into_data()
+        .try_to_vec::<f32>()
+        .map_err(|e| anyhow::anyhow!("reading features: {e:?}"))?;
+    Ok(values.chunks(width.max(1)).map(<[f32]>::to_vec).collect())
+}
+
+fn label_tensor(requests: &[MotionRequest], device: &Device) -> anyhow::Result<Tensor<2>> {
+    let rows = requests
+        .iter()
+        .map(|r| macs::core::diffusion::condition_vector(r.mass_kg, r.action))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(macs::core::diffusion::condition_tensor(&rows, device))
+}
+
+/// Settings of the Table 1 run.
+pub struct VarietySettings<'a> {
+    pub weights: &'a Path,
+    pub samples: usize,
+    pub seed: u64,
+    pub sampler: Sampler,
+    pub options: DiversityOptions,
+}
+
+/// Table 1 and the mass probe against the held-out `truth` at the training `masses`.
+pub fn evaluate(
+    truth: &[Clip],
+    masses: &[f64],
+    settings: &VarietySettings,
+) -> anyhow::Result<VarietyReport> {
+    let device = Device::flex();
+    let judges = Judges::load(settings.weights, &device)?;
+    let frames = truth.first().map_or(120, Clip::frames);
+    let radius_m = truth.first().map_or(0.1, Clip::object_radius_m);
+    let truth_refs: Vec<&Clip> = truth.iter().collect();
+    let truth_actions: Vec<Action> = truth.iter().map(Clip::action).collect();
+    let mut rows = Vec::new();
+    {
+        let (hands, labels) = recognise_clips(&judges.hands, &truth_refs, &device)?;
+        let (trajectory, _) = recognise_clips(&judges.trajectory, &truth_refs, &device)?;
+        rows.push(row(
+            "GT",
+            (hands, trajectory),
+            &truth_actions,
+            labels,
+            &settings.options,
+        )?);
+    }
+    let requests = condition_grid(masses, settings.samples);
+    let actions: Vec<Action> = requests.iter().filter_map(|r| r.action).collect();
+    let ours = diffusion_generators(settings)?;
+    let mut sources = vec![("Ours", ours)];
+    for (name, kind) in [("VAE", "vae"), ("VAE-GAN", "vaegan")] {
+        if let Some(generators) = baseline_generators(settings.weights, kind, &device)? {
+            sources.push((name, generators));
+        }
+    }
+    for (name, generators) in &sources {
+        let generated = generators
+            .generate(&requests, frames, settings.seed, &device)
+            .with_context(|| format!("generating the {name} motions"))?;
+        let hands = recognise_generated(&judges.hands, &generated, radius_m, &device)?;
+        let trajectory = recognise_generated(&judges.trajectory, &generated, radius_m, &device)?;
+        let labels = label_tensor(&generated.requests, &device)?;
+        rows.push(row(
+            name,
+            (hands, trajectory),
+            &actions,
+            labels,
+            &settings.options,
+        )?);
+    }
+    let probe = mass_probe(&judges, &sources[0].1, truth, radius_m, settings, &device)?;
+    Ok(VarietyReport {
+        rows,
+        probe,
+        options: settings.options,
+    })
+}
+
+fn row(
+    source: &'static str,
+    (hands, trajectory): (Recognition, Recognition),
+    actions: &[Action],
+    labels: Tensor<2>,
+    options: &DiversityOptions,
+) -> anyhow::Result<VarietyRow> {
+    let hand_accuracy = action_accuracy(hands.action_logits, labels.clone())?;
+    let trajectory_accuracy = action_accuracy(trajectory.action_logits, labels)?;
+    Ok(VarietyRow {
+        source,
+        motions: actions.len(),
+        hands: variety(&feature_rows(hands.features)?, actions, options)?,
+        trajectory: variety(&feature_rows(trajectory.features)?, actions, options)?,
+        hand_action_accuracy_percent: 100.0 * hand_accuracy,
+        trajectory_action_accuracy_percent: 100.0 * trajectory_accuracy,
+    })
+}
+
+fn diffusion_generators(settings: &VarietySettings) -> anyhow::Result<Generators> {
+    let device = Device::flex();
+    let traj = match read_network(settings.weights, "traj")? {
+        Some((config, weights)) => TrajGenerator::load(&config, &weights, &device)?,
+        None => macs::weights::trajectory_generator(&device)?,
+    };
+    let hands = match read_network(settings.weights, "hand")? {
+        Some((config, weights)) => HandGenerator::load(&config, &weights, &device)?,
+        None => macs::weights::hand_generator(&device)?,
+    };
+    Ok(Generators::Diffusion(
+        Box::new(traj),
+        Box::new(hands),
+        settings.sampler,
+    ))
+}
+
+/// The baseline pair `<kind>_traj` and `<kind>_hand` from `dir`, if both are there.
+fn baseline_generators(
+    dir: &Path,
+    kind: &str,
+    device: &Device,
+) -> anyhow::Result<Option<Generators>> {
+    let load = |target: &str| -> anyhow::Result<Option<BaselineGenerator>> {
+        let name = format!("{kind}_{target}");
+        read_network(dir, &name)?
+            .map(|(config, weights)| {
+                BaselineGenerator::load(&config, &weights, device)
+                    .with_context(|| format!("loading {}", dir.join(&name).display()))
+            })
+            .transpose()
+    };
+    Ok(match (load("traj")?, load("hand")?) {
+        (Some(traj), Some(hands)) => Some(Generators::Baseline(Box::new(traj), Box::new(hands))),
+        _ => None,
+    })
+}
+
+/// Pairs at 1.0 and 5.0 kg with the same seed per action and sample; the whole-motion judge's
+/// mass estimate decides.
+fn mass_probe(
+    judges: &Judges,
+    ours: &Generators,
+    truth: &[Clip],
+    radius_m: f64,
+    settings: &VarietySettings,
+    device: &Device,
+) -> anyhow::Result<MassProbe> {
+    let frames = truth.first().map_or(120, Clip::frames);
+    let mut scores = Vec::new();
+    for mass_kg in PROBE_MASSES_KG {
+        let requests = condition_grid(&[mass_kg], settings.samples);
+        let generated = ours.generate(&requests, frames, settings.seed ^ 0x9b0b, device)?;
+        let seen = recognise_generated(&judges.motion, &generated, radius_m, device)?;
+        scores.push(floats(seen.log10_mass)?);
+    }
+    let ours_percent = heavier_choice_percent(&scores[0], &scores[1])?;
+
+    let find = |clip: &Clip, mass: f64| {
+        truth.iter().find(|c| {
+            c.mass_kg() == mass
+                && c.action() == clip.action()
+                && c.info().subject == clip.info().subject
+                && c.info().take == clip.info().take
+        })
+    };
+    let pairs: Vec<(&Clip, &Clip)> = truth
+        .iter()
+        .filter(|c| c.mass_kg() == 2.0)
+        .filter_map(|light| find(light, 4.9).map(|heavy| (light, heavy)))
+        .collect();
+    let (truth_percent, truth_pairs) = if pairs.is_empty() {
+        (f64::NAN, 0)
+    } else {
+        let judge = |clips: Vec<&Clip>| -> anyhow::Result<Vec<f64>> {
+            let (seen, _) = recognise_clips(&judges.motion, &clips, device)?;
+            floats(seen.log10_mass)
+        };
+        let light = judge(pairs.iter().map(|p| p.0).collect())?;
+        let heavy = judge(pairs.iter().map(|p| p.1).collect())?;
+        (heavier_choice_percent(&light, &heavy)?, pairs.len())
+    };
+    Ok(MassProbe {
+        pairs: scores[0].len(),
+        ours_percent,
+        truth_percent,
+        truth_pairs,
+    })
+}
+
+fn floats(tensor: Tensor<1>) -> anyhow::Result<Vec<f64>> {
+    let values = tensor
+        .into_data()
+        .try_to_vec::<f32>()
+        .map_err(|e| anyhow::anyhow!("reading scores: {e:?}"))?;
+    Ok(values.into_iter().map(f64::from).collect())
+}
+
+/// The paper's Table 1, for the column beside ours: (diversity, multimodality) of hands, then
+/// of trajectories.
+const PAPER_TABLE_1: [(&str, [(f64, f64); 2]); 4] = [
+    ("GT", [(9.984, 7.255), (10.041, 7.374)]),
+    ("Ours", [(9.606, 7.07), (11.01, 8.05)]),
+    ("VAE", [(8.350, 6.0465), (9.584, 7.696)]),
+    ("VAE-GAN", [(7.821, 5.887), (8.428, 6.285)]),
+];
+
+/// Table 1 and the mass probe in Markdown.
+pub fn markdown(report: &VarietyReport) -> String {
+    let o = &report.options;
+    let mut text = String::from("\n## Table 1: diversity and multimodality\n\n");
+    let _ = writeln!(
+        text,
+        "Features of recognisers trained on ground truth only (`macs train recognizers`); S_d = {}, \
+         S_l = {}, mean ± 95 % interval over {} draws. Values are in the recognisers' feature units, \
+         so only the ratios to GT compare with the paper's (its numbers, from its own network, are \
+         in brackets).\n",
+        o.diversity_pairs, o.multimodality_pairs, o.repeats
+    );
+    text.push_str(
+        "| | motions | hand diversity ↑ | hand multimodality ↑ | trajectory diversity ↑ \
+         | trajectory multimodality ↑ | action recognised (hands / trajectory) |\n\
+         |---|---|---|---|---|---|---|\n",
+    );
+    let gt = report.rows.first();
+    for r in &report.rows {
+        let paper = PAPER_TABLE_1.iter().find(|(name, _)| *name == r.source);
+        let cell = |v: &macs::core::metrics::Spread, truth: Option<f64>, paper: Option<f64>| {
+            let ratio = truth.map_or(String::new(), |t| {
+                format!(" ({:.0} % of GT)", 100.0 * v.mean / t)
+            });
+            let paper = paper.map_or(String::new(), |p| format!(" [{p}]"));
+            format!("{:.3} ± {:.3}{ratio}{paper}", v.mean, v.confidence_95)
+        };
+        let t = |f: fn(&VarietyRow) -> f64| gt.filter(|g| g.source != r.source).map(f);
+        let p = |i: usize, j: usize| paper.map(|(_, v)| if j == 0 { v[i].0 } else { v[i].1 });
+        let _ = writeln!(
+            text,
+            "| {} | {} | {} | {} | {} | {} | {:.0} % / {:.0} % |",
+            r.source,
+            r.motions,
+            cell(&r.hands.diversity, t(|g| g.hands.diversity.mean), p(0, 0)),
+            cell(
+                &r.hands.multimodality,
+                t(|g| g.hands.multimodality.mean),
+                p(0, 1)
+            ),
+            cell(
+                &r.trajectory.diversity,
+                t(|g| g.trajectory.diversity.mean),
+                p(1, 0)
+            ),
+            cell(
+                &r.trajectory.multimodality,
+                t(|g| g.trajectory.multimodality.mean),
+                p(1, 1)
+            ),
+            r.hand_action_accuracy_percent,
+            r.trajectory_action_accuracy_percent,
+        );
+    }
+    let probe = &report.probe;
+    let _ = writeln!(
+        text,
+        "\n## Mass probe (stands in for the user study)\n\n\
+         A whole-motion recogniser trained on ground truth estimates each motion's mass; of {} pairs \
+         generated at 1.0 and 5.0 kg with the same seed, it names the 5.0 kg motion heavier in \
+         **{:.1} %** (paper's participants: 92.8 %). On {} held-out ground-truth pairs (2.0 vs \
+         4.9 kg, same subject, action and take) the same judge is right in {:.1} %.",
+        probe.pairs, probe.ours_percent, probe.truth_pairs, probe.truth_percent
+    );
+    text
+}
