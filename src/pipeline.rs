@@ -96,6 +96,19 @@ impl Pipeline {
         })
     }
 
+    /// This pipeline with `fit` in place of the default fit settings ([`FitConfig::default`],
+    /// the paper's weights): for ablations such as a fit without L_touch or L_col. The
+    /// smoothing for objects other than the training sphere is still applied per request.
+    #[must_use]
+    pub fn with_fit(self, fit: FitConfig) -> Self {
+        Self { fit, ..self }
+    }
+
+    /// The fit settings in use.
+    pub fn fit_config(&self) -> &FitConfig {
+        &self.fit
+    }
+
     /// The two hand models the fit uses, `[left, right]`.
     pub fn hand_models(&self) -> &[HandModel; 2] {
         &self.hand_models

@@ -123,22 +123,51 @@ pub struct EvalArgs {
     /// The reverse process.
     #[arg(long, value_enum, default_value_t = SamplerArg::Ddpm)]
     pub sampler: SamplerArg,
-    /// Also run the whole pipeline (TrajDiff → HandDiff → ConNet → fit) per mass and action:
-    /// bone lengths, hand accelerations, palm share, m_col / m_dist / m_touch. Networks missing
-    /// from --weights are the shipped ones.
+    /// Which tables to compute (comma-separated); all by default. Networks missing from
+    /// --weights are the shipped ones.
+    #[arg(long, value_enum, value_delimiter = ',', default_values_t = TableArg::ALL)]
+    pub tables: Vec<TableArg>,
+    /// Small sample counts and draws, for a smoke run (CI): 1 sample per mass and action,
+    /// diversity draws of 20 pairs and 5 per action, 5 repeats. Overrides --samples.
     #[arg(long)]
-    pub cascade: bool,
-    /// Also measure Table 1 (diversity and multimodality of TrajDiff + HandDiff, and of the
-    /// VAE and VAE-GAN baselines where --weights has them) and the mass probe, with the
-    /// recognisers in --weights (`macs train recognizers`).
-    #[arg(long)]
-    pub variety: bool,
+    pub quick: bool,
     /// Also write the Markdown report here.
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Also write the numbers as JSON here.
     #[arg(long)]
     pub json: Option<PathBuf>,
+}
+
+/// A table of `macs eval`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum TableArg {
+    /// TrajDiff per training mass: peak speed and acceleration, acc. dist with and without mass
+    /// conditioning (Table 4; the second column needs traj_no_mass/ in --weights).
+    Traj,
+    /// The whole pipeline per training mass: bone lengths, hand accelerations, palm share,
+    /// m_col / m_dist / m_touch.
+    Cascade,
+    /// Table 1, diversity and multimodality (GT, ours, and the VAE / VAE-GAN baselines where
+    /// --weights has them), and the mass probe; needs the recognisers (`macs train
+    /// recognizers`) in --weights.
+    Variety,
+    /// Table 2, physical plausibility pooled over masses, with the fit without L_touch and
+    /// without L_col.
+    Plausibility,
+    /// Table 5, RatioNet against uniform timing on the held-out clips' paths.
+    Timing,
+}
+
+impl TableArg {
+    /// Every table.
+    pub const ALL: [TableArg; 5] = [
+        TableArg::Traj,
+        TableArg::Cascade,
+        TableArg::Variety,
+        TableArg::Plausibility,
+        TableArg::Timing,
+    ];
 }
 
 /// A diffusion sampler on the command line.

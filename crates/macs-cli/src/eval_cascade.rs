@@ -135,7 +135,7 @@ fn object_relative_keypoints(motion: &Motion) -> Array3<f32> {
 
 /// The pipeline with each network from `dir/<name>/` where it has `weights.bpk`, else the
 /// shipped one; also says which came from where.
-fn load_pipeline(dir: &Path) -> anyhow::Result<(Pipeline, Vec<String>)> {
+pub fn load_pipeline(dir: &Path) -> anyhow::Result<(Pipeline, Vec<String>)> {
     let device = Device::flex();
     let mut sources = Vec::new();
     let mut files = |name: &str| -> anyhow::Result<Option<(Vec<u8>, Vec<u8>)>> {

@@ -458,3 +458,67 @@ pub fn markdown(report: &VarietyReport) -> String {
     );
     text
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
+mod tests {
+    use macs::core::glam::DVec3;
+    use macs::core::nets::ContactDataStats;
+    use macs::core::rotation::Rotation6d;
+
+    use super::*;
+
+    /// A clip seen as generated motion (poses and world keypoints) must give the recognisers
+    /// the same numbers as the clip itself: the two paths of Table 1 measure one thing.
+    #[test]
+    fn generated_motion_is_seen_exactly_as_the_clip_it_came_from() {
+        let device = Device::flex();
+        let clip = Clip::example(12, 4).unwrap();
+        let tracks: Vec<Vec<RigidTransform>> = vec![
+            (0..clip.frames())
+                .map(|f| {
+                    let six = clip.object_rotation_6d().row(f).map(|&v| f64::from(v));
+                    let six = Rotation6d::from_array(std::array::from_fn(|i| six[i]));
+                    let t = clip.object_translation().row(f).map(|&v| f64::from(v));
+                    RigidTransform::new(six.to_quat().unwrap(), DVec3::new(t[0], t[1], t[2]))
+                })
+                .collect(),
+        ];
+        let keypoints: Vec<Vec<FrameKeypoints>> = vec![
+            (0..clip.frames())
+                .map(|f| {
+                    let points = clip.frame_keypoints(f);
+                    std::array::from_fn(|side| {
+                        std::array::from_fn(|j| {
+                            let p = points[side * KEYPOINT_COUNT + j].map(f64::from);
+                            DVec3::from(p) + tracks[0][f].translation
+                        })
+                    })
+                })
+                .collect(),
+        ];
+        let generated = Generated {
+            requests: vec![MotionRequest {
+                mass_kg: clip.mass_kg(),
+                action: Some(clip.action()),
+            }],
+            tracks,
+            keypoints,
+        };
+        let stats = ContactDataStats::from_clips([&clip]).unwrap();
+        for input in RecognizerInput::ALL {
+            let config = RecognizerConfig::new(input, stats)
+                .with_hidden_channels(8)
+                .with_feature_dim(5);
+            let judge = (config.clone(), config.init(&device));
+            let (from_clip, _) = recognise_clips(&judge, &[&clip], &device).unwrap();
+            let seen =
+                recognise_generated(&judge, &generated, clip.object_radius_m(), &device).unwrap();
+            let change = (seen.features - from_clip.features)
+                .abs()
+                .max()
+                .into_scalar::<f32>();
+            assert!(change < 1e-4, "{input:?}: features differ by {change}");
+        }
+    }
+}

@@ -8,20 +8,27 @@ use macs::core::burn::module::Module;
 use macs::core::burn::tensor::Device;
 use macs::core::export::write_atomic;
 use macs::core::nets::{
-    ConNetConfig, HandDiffConfig, RatioNetConfig, TrajDiffConfig, half_precision_weights,
-    load_weights, parse_config,
+    BaselineConfig, ConNetConfig, HandDiffConfig, RatioNetConfig, RecognizerConfig, TrajDiffConfig,
+    half_precision_weights, load_weights, parse_config,
 };
 
 use crate::args::PackArgs;
 
 /// The network folders `macs train` writes, by the network they hold.
-const FOLDERS: [(&str, &str); 6] = [
+const FOLDERS: [(&str, &str); 13] = [
     ("traj", "traj"),
     ("traj_no_mass", "traj"),
     ("hand", "hand"),
     ("hand_no_mass", "hand"),
     ("contact", "contact"),
     ("ratio", "ratio"),
+    ("recognizer_hands", "recognizer"),
+    ("recognizer_trajectory", "recognizer"),
+    ("recognizer_motion", "recognizer"),
+    ("vae_traj", "baseline"),
+    ("vae_hand", "baseline"),
+    ("vaegan_traj", "baseline"),
+    ("vaegan_hand", "baseline"),
 ];
 
 pub fn run(args: &PackArgs) -> anyhow::Result<()> {
@@ -43,6 +50,12 @@ pub fn run(args: &PackArgs) -> anyhow::Result<()> {
                 half::<ConNetConfig, _>(&config, &weights, "contact", |c| c.init(&device))?
             }
             "ratio" => half::<RatioNetConfig, _>(&config, &weights, "ratio", |c| c.init(&device))?,
+            "recognizer" => {
+                half::<RecognizerConfig, _>(&config, &weights, "recognizer", |c| c.init(&device))?
+            }
+            "baseline" => {
+                half::<BaselineConfig, _>(&config, &weights, "baseline", |c| c.init(&device))?
+            }
             other => bail!("no packer for the {other} network"),
         };
         let to = args.out.join(folder);

@@ -105,9 +105,13 @@ struct Defaults {
 
 pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
     let networks = Network::of(args.model);
-    if (args.steps.is_some() || args.batch.is_some() || args.lr.is_some()) && networks.len() > 1 {
+    // A family (recognizers, vae, vaegan) shares one setting; the cascade's four differ too
+    // much for one.
+    if (args.steps.is_some() || args.batch.is_some() || args.lr.is_some())
+        && args.model == ModelArg::All
+    {
         bail!(
-            "--steps, --batch and --lr apply to one network; train them one at a time to set them"
+            "--steps, --batch and --lr do not apply to all; train the networks one at a time to set them"
         );
     }
     if args.no_mass && networks.iter().any(|n| !n.has_mass_switch()) {

@@ -1,0 +1,134 @@
+//! `macs eval --plausibility`: the paper's Table 2, physical plausibility of the whole cascade
+//! pooled over every training mass and action, with the fit's ablations (without L_touch,
+//! without L_col). The networks are sampled once per request seed, so the rows differ only in
+//! the fit.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use anyhow::Context;
+use macs::core::action::Action;
+use macs::core::metrics::{Plausibility, PlausibilityTally, counts_for_touch};
+use macs::fit::{FitConfig, FitWeights};
+use macs::{Motion, Request, SamplerChoice};
+use serde::Serialize;
+
+use crate::eval_cascade::load_pipeline;
+
+/// One row of Table 2.
+#[derive(Debug, Clone, Serialize)]
+pub struct PlausibilityRow {
+    /// "Ours", "Ours w/o L_touch", "Ours w/o L_col".
+    pub method: &'static str,
+    /// Clips measured.
+    pub clips: usize,
+    /// m_col, m_dist, m_touch.
+    pub plausibility: Plausibility,
+}
+
+/// The paper's Table 2: (method, m_col %, m_dist mm, m_touch %).
+const PAPER_TABLE_2: [(&str, f64, f64, f64); 5] = [
+    ("Ours", 97.84, 0.041, 1.97),
+    ("Ours w/o L_touch", 100.0, 0.0, 63.3),
+    ("Ours w/o L_col", 38.41, 0.296, 1.88),
+    ("VAE", 97.2, 0.055, 2.80),
+    ("VAE-GAN", 96.03, 0.058, 2.03),
+];
+
+/// The three fits of Table 2: the paper's weights, then each with one term switched off.
+fn fits() -> [(&'static str, FitConfig); 3] {
+    let full = FitConfig::default();
+    let without = |weights: FitWeights| FitConfig { weights, ..full };
+    [
+        ("Ours", full),
+        (
+            "Ours w/o L_touch",
+            without(FitWeights {
+                touch: 0.0,
+                ..full.weights
+            }),
+        ),
+        (
+            "Ours w/o L_col",
+            without(FitWeights {
+                collision: 0.0,
+                ..full.weights
+            }),
+        ),
+    ]
+}
+
+/// Table 2 for the pipeline of `weights` (missing networks are the shipped ones): `samples`
+/// seeds from `seed` for every mass of `masses` and every action.
+pub fn evaluate(
+    masses: &[f64],
+    weights: &Path,
+    (samples, seed, sampler): (usize, u64, SamplerChoice),
+) -> anyhow::Result<Vec<PlausibilityRow>> {
+    let (pipeline, _) = load_pipeline(weights)?;
+    let requests: Vec<Request> = masses
+        .iter()
+        .flat_map(|&mass| {
+            Action::ALL.into_iter().flat_map(move |action| {
+                (0..samples as u64).map(move |k| Request {
+                    seed: seed + k,
+                    sampler,
+                    ..Request::new(mass, action)
+                })
+            })
+        })
+        .collect();
+    let mut rows = Vec::new();
+    for (method, fit) in fits() {
+        let pipeline = pipeline.clone().with_fit(fit);
+        let motions = pipeline
+            .synthesize_all(&requests)
+            .into_iter()
+            .collect::<Result<Vec<Motion>, _>>()
+            .with_context(|| format!("synthesizing for {method}"))?;
+        let mut tally = PlausibilityTally::new();
+        for motion in &motions {
+            tally.add_clip(
+                &motion.measured_contacts()?,
+                counts_for_touch(motion.request.action),
+            );
+        }
+        rows.push(PlausibilityRow {
+            method,
+            clips: motions.len(),
+            plausibility: tally.report()?,
+        });
+    }
+    Ok(rows)
+}
+
+/// Table 2 in Markdown, the paper's numbers beside ours.
+pub fn markdown(rows: &[PlausibilityRow]) -> String {
+    let mut text = String::from("\n## Table 2: physical plausibility and the fit's ablations\n\n");
+    text.push_str(
+        "Whole cascade, pooled over every training mass and action; m_touch leaves out throws. \
+         The paper's value follows each of ours in brackets. Our m_dist is the mean of each \
+         frame's deepest penetration, which is larger than the paper's for the same motion \
+         (see `macs_core::metrics::plausibility`).\n\n\
+         | method | clips | m_col % ↑ | m_dist mm ↓ | m_touch % ↓ |\n|---|---|---|---|---|\n",
+    );
+    for row in rows {
+        let paper = PAPER_TABLE_2.iter().find(|p| p.0 == row.method);
+        let p = row.plausibility;
+        let touch = p
+            .m_touch_percent
+            .map_or_else(|| "–".to_owned(), |t| format!("{t:.2}"));
+        let _ = writeln!(
+            text,
+            "| {} | {} | {:.2} [{}] | {:.3} [{}] | {touch} [{}] |",
+            row.method,
+            row.clips,
+            p.m_col_percent,
+            paper.map_or(f64::NAN, |p| p.1),
+            p.m_dist_mm,
+            paper.map_or(f64::NAN, |p| p.2),
+            paper.map_or(f64::NAN, |p| p.3),
+        );
+    }
+    text
+}

@@ -1,0 +1,160 @@
+//! `macs eval --tables traj`: TrajDiff per training mass against the held-out clips: peak
+//! object speed and acceleration, and acc. dist (the Wasserstein-1 distance between the
+//! acceleration distributions of generated and ground-truth trajectories) with and without mass
+//! conditioning, the paper's Table 4.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use anyhow::Context;
+use macs::core::burn::tensor::Device;
+use macs::core::data::Clip;
+use macs::core::diffusion::Sampler;
+use macs::core::glam::DVec3;
+use macs::core::metrics::{ObjectMotion, object_centres, track_accelerations, wasserstein_1};
+use macs::core::nets::TrajGenerator;
+use serde::Serialize;
+
+use crate::eval::condition_grid;
+use crate::network_files::read_network;
+
+/// One training mass of the trajectory table.
+#[derive(Debug, Clone, Serialize)]
+pub struct TrajRow {
+    mass_kg: f64,
+    samples: usize,
+    truth_clips: usize,
+    truth_peak_speed_m_s: f64,
+    generated_peak_speed_m_s: f64,
+    truth_peak_acceleration_m_s2: f64,
+    generated_peak_acceleration_m_s2: f64,
+    /// W1 between the pooled object-acceleration magnitudes, m/s².
+    acc_dist_m_s2: f64,
+    /// The same for the model trained without mass conditioning, when it was given.
+    acc_dist_no_mass_m_s2: Option<f64>,
+}
+
+/// The trajectory table of TrajDiff from `weights/traj` (the shipped one when missing), and of
+/// `weights/traj_no_mass` for the last column when it is there.
+pub fn evaluate(
+    truth: &[Clip],
+    masses: &[f64],
+    weights: &Path,
+    (samples, seed, sampler): (usize, u64, Sampler),
+) -> anyhow::Result<Vec<TrajRow>> {
+    let device = Device::flex();
+    let load = |name: &str| -> anyhow::Result<Option<TrajGenerator>> {
+        let Some((config, bytes)) = read_network(weights, name)? else {
+            return Ok(None);
+        };
+        let generator = TrajGenerator::load(&config, &bytes, &device)
+            .with_context(|| format!("loading {}", weights.join(name).display()))?;
+        Ok(Some(generator))
+    };
+    let traj = match load("traj")? {
+        Some(traj) => traj,
+        None => macs::weights::trajectory_generator(&device)?,
+    };
+    let no_mass = load("traj_no_mass")?;
+    let frames = truth.first().map_or(120, Clip::frames);
+    let fps = truth.first().map_or(30.0, Clip::fps);
+    let requests = condition_grid(masses, samples);
+    let generate = |model: &TrajGenerator| -> anyhow::Result<Vec<Vec<DVec3>>> {
+        let sample = model.sample(&requests, frames, seed, &sampler, &device)?;
+        let poses = model.poses(sample)?;
+        Ok(poses
+            .iter()
+            .map(|track| track.iter().map(|pose| pose.translation).collect())
+            .collect())
+    };
+    let generated = generate(&traj)?;
+    let generated_no_mass = no_mass.as_ref().map(generate).transpose()?;
+
+    let mut rows = Vec::new();
+    for &mass in masses {
+        let of_mass = |tracks: &[Vec<DVec3>]| -> Vec<Vec<DVec3>> {
+            requests
+                .iter()
+                .zip(tracks)
+                .filter(|(r, _)| r.mass_kg == mass)
+                .map(|(_, track)| track.clone())
+                .collect()
+        };
+        let truth_tracks: Vec<Vec<DVec3>> = truth
+            .iter()
+            .filter(|c| c.mass_kg() == mass)
+            .map(object_centres)
+            .collect();
+        let ours = of_mass(&generated);
+        let (truth_motion, truth_acc) = summarise(&truth_tracks, fps)?;
+        let (our_motion, our_acc) = summarise(&ours, fps)?;
+        let acc_dist_no_mass = match &generated_no_mass {
+            Some(tracks) => Some(wasserstein_1(
+                &summarise(&of_mass(tracks), fps)?.1,
+                &truth_acc,
+            )?),
+            None => None,
+        };
+        rows.push(TrajRow {
+            mass_kg: mass,
+            samples: ours.len(),
+            truth_clips: truth_tracks.len(),
+            truth_peak_speed_m_s: truth_motion.peak_speed_m_s,
+            generated_peak_speed_m_s: our_motion.peak_speed_m_s,
+            truth_peak_acceleration_m_s2: truth_motion.peak_held_acceleration_m_s2,
+            generated_peak_acceleration_m_s2: our_motion.peak_held_acceleration_m_s2,
+            acc_dist_m_s2: wasserstein_1(&our_acc, &truth_acc)?,
+            acc_dist_no_mass_m_s2: acc_dist_no_mass,
+        });
+    }
+    Ok(rows)
+}
+
+/// Mean per-track peak speed and peak acceleration (over all frames: a generated trajectory
+/// has no flight flags, so ground truth is measured the same way), and the pooled
+/// acceleration magnitudes.
+fn summarise(tracks: &[Vec<DVec3>], fps: f64) -> anyhow::Result<(ObjectMotion, Vec<f64>)> {
+    let (mut speed, mut peak, mut pooled) = (0.0, 0.0, Vec::new());
+    for track in tracks {
+        let motion = ObjectMotion::of_track(track, &vec![false; track.len()], fps)?;
+        speed += motion.peak_speed_m_s;
+        peak += motion.peak_held_acceleration_m_s2;
+        let flat: Vec<f32> = track
+            .iter()
+            .flat_map(|c| [c.x as f32, c.y as f32, c.z as f32])
+            .collect();
+        let view = ndarray::ArrayView2::from_shape((track.len(), 3), &flat)?;
+        pooled.extend(track_accelerations(view, fps)?);
+    }
+    let n = tracks.len().max(1) as f64;
+    let motion = ObjectMotion {
+        peak_speed_m_s: speed / n,
+        peak_held_acceleration_m_s2: peak / n,
+    };
+    Ok((motion, pooled))
+}
+
+/// The trajectory table in Markdown.
+pub fn markdown(rows: &[TrajRow]) -> String {
+    let mut text = String::from("\n## Object trajectories (TrajDiff) per training mass\n\n");
+    text.push_str(
+        "| mass (kg) | peak speed GT (m/s) | peak speed ours | peak acc. GT (m/s²) | peak acc. ours \
+         | acc. dist ours | acc. dist w/o mass |\n|---|---|---|---|---|---|---|\n",
+    );
+    for row in rows {
+        let no_mass = row
+            .acc_dist_no_mass_m_s2
+            .map_or_else(|| "–".to_owned(), |d| format!("{d:.3}"));
+        let _ = writeln!(
+            text,
+            "| {} | {:.3} | {:.3} | {:.2} | {:.2} | {:.3} | {no_mass} |",
+            row.mass_kg,
+            row.truth_peak_speed_m_s,
+            row.generated_peak_speed_m_s,
+            row.truth_peak_acceleration_m_s2,
+            row.generated_peak_acceleration_m_s2,
+            row.acc_dist_m_s2,
+        );
+    }
+    text
+}

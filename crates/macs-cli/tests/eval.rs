@@ -1,0 +1,70 @@
+//! `macs eval --quick` end to end on a tiny captured dataset: recognisers trained on it, every
+//! table written (Markdown and JSON) with numbers inside their ranges, and the refusals.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+use common::macs;
+
+#[test]
+fn a_quick_evaluation_writes_every_table() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |line: &str| {
+        let args: Vec<&str> = line.split(' ').collect();
+        let (ok, stdout, stderr) = macs(dir.path(), &args);
+        assert!(ok, "macs {line}: {stderr}");
+        stdout
+    };
+    run("capture --out data --takes 2 --subjects 0,4 --masses 2,4.9");
+    run("train recognizers --data data --out weights --steps 20");
+    let stdout = run(
+        "eval --data data --weights weights --quick --sampler fast --out results.md --json results.json",
+    );
+    let markdown = std::fs::read_to_string(dir.path().join("results.md")).unwrap();
+    assert_eq!(markdown, stdout);
+    for heading in [
+        "Object trajectories",
+        "whole cascade",
+        "Table 1",
+        "Mass probe",
+        "Table 2",
+        "Table 5",
+    ] {
+        assert!(markdown.contains(heading), "no “{heading}” in:\n{markdown}");
+    }
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("results.json")).unwrap()).unwrap();
+    let rows = report["plausibility"].as_array().unwrap();
+    assert_eq!(rows.len(), 3, "ours and the two fit ablations");
+    for row in rows {
+        let m_col = row["plausibility"]["m_col_percent"].as_f64().unwrap();
+        assert!((0.0..=100.0).contains(&m_col), "{row}");
+        assert!(row["plausibility"]["m_dist_mm"].as_f64().unwrap() >= 0.0);
+    }
+    let variety = report["variety"]["rows"].as_array().unwrap();
+    assert_eq!(variety[0]["source"], "GT");
+    assert_eq!(variety[1]["source"], "Ours");
+    for row in variety {
+        assert!(row["trajectory"]["diversity"]["mean"].as_f64().unwrap() > 0.0);
+    }
+    let probe = report["variety"]["probe"]["ours_percent"].as_f64().unwrap();
+    assert!((0.0..=100.0).contains(&probe));
+    let timing = report["timing"].as_array().unwrap();
+    assert!(timing.last().unwrap()["mass_kg"].is_null(), "a pooled row");
+}
+
+#[test]
+fn an_evaluation_without_recognisers_says_how_to_get_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let args = |line: &'static str| line.split(' ').collect::<Vec<_>>();
+    let capture =
+        args("capture --out data --takes 1 --subjects 4 --masses 2 --actions lift --frames 8");
+    let (ok, _, stderr) = macs(dir.path(), &capture);
+    assert!(ok, "{stderr}");
+    std::fs::create_dir(dir.path().join("empty")).unwrap();
+    let eval = args("eval --data data --weights empty --tables variety --quick --out results.md");
+    let (ok, _, stderr) = macs(dir.path(), &eval);
+    assert!(!ok);
+    assert!(stderr.contains("macs train recognizers"), "{stderr}");
+    assert!(!dir.path().join("results.md").exists(), "no partial report");
+}
