@@ -137,6 +137,10 @@ pub struct EvalArgs {
     /// Also write the numbers as JSON here.
     #[arg(long)]
     pub json: Option<PathBuf>,
+    /// Also draw the figures into this folder: acceleration histograms per mass (with the
+    /// traj table), contact maps light vs heavy and one frame per action (with the cascade).
+    #[arg(long)]
+    pub plots: Option<PathBuf>,
 }
 
 /// A table of `macs eval`.
@@ -155,17 +159,21 @@ pub enum TableArg {
     /// Table 2, physical plausibility pooled over masses, with the fit without L_touch and
     /// without L_col.
     Plausibility,
+    /// Table 3, HandDiff's keypoint acc. dist, and that of hand_no_vel/ and hand_no_acc/
+    /// (`macs train hand --without vel|acc`) where --weights has them.
+    Hands,
     /// Table 5, RatioNet against uniform timing on the held-out clips' paths.
     Timing,
 }
 
 impl TableArg {
     /// Every table.
-    pub const ALL: [TableArg; 5] = [
+    pub const ALL: [TableArg; 6] = [
         TableArg::Traj,
         TableArg::Cascade,
         TableArg::Variety,
         TableArg::Plausibility,
+        TableArg::Hands,
         TableArg::Timing,
     ];
 }
@@ -220,6 +228,10 @@ pub struct TrainArgs {
     /// OUT/<name>_no_mass/.
     #[arg(long)]
     pub no_mass: bool,
+    /// Train the diffusion models (traj, hand) without these temporal loss terms (the ablation
+    /// of the paper's Table 3), into OUT/<name>_no_<term>/.
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub without: Vec<LossTermArg>,
     /// HandDiff's network: the temporal 1D UNet with the keypoints as channels (the default:
     /// 2.3× faster per step here), or the paper's 2D UNet over frames × keypoints.
     #[arg(long, value_enum, default_value_t = HandArchArg::Temporal1d)]
@@ -238,6 +250,15 @@ pub struct TrainArgs {
     /// Print a JSON summary instead of text.
     #[arg(long)]
     pub json: bool,
+}
+
+/// A temporal loss term of the diffusion models.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum LossTermArg {
+    /// L_vel, on first frame differences.
+    Vel,
+    /// L_acc, on second frame differences.
+    Acc,
 }
 
 /// What a diffusion network is trained to output.

@@ -5,8 +5,10 @@
 //! - `cascade` ([`crate::eval_cascade`]): the whole pipeline per mass;
 //! - `variety` ([`crate::eval_variety`]): Table 1 and the mass probe;
 //! - `plausibility` ([`crate::eval_plausibility`]): Table 2 and the fit's ablations;
+//! - `hands` ([`crate::eval_hand_terms`]): Table 3, HandDiff without L_vel or L_acc;
 //! - `timing` ([`crate::eval_timing`]): Table 5, RatioNet against interpolation.
 
+use anyhow::Context;
 use macs::SamplerChoice;
 use macs::core::action::Action;
 use macs::core::data::{Clip, Split};
@@ -19,7 +21,9 @@ use serde::Serialize;
 use crate::args::{EvalArgs, SamplerArg, TableArg};
 use crate::clips::load_clips;
 use crate::eval_cascade::{self, CascadeRow};
+use crate::eval_hand_terms::{self, HandTerms};
 use crate::eval_plausibility::{self, PlausibilityRow};
+use crate::eval_plots;
 use crate::eval_timing::{self, TimingRow};
 use crate::eval_traj::{self, TrajRow};
 use crate::eval_variety::{self, VarietyReport, VarietySettings};
@@ -37,6 +41,7 @@ struct Report {
     cascade_networks: Vec<String>,
     variety: Option<VarietyReport>,
     plausibility: Option<Vec<PlausibilityRow>>,
+    hand_terms: Option<HandTerms>,
     timing: Option<Vec<TimingRow>>,
 }
 
@@ -61,13 +66,24 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     let trajectories = wants(TableArg::Traj)
         .then(|| eval_traj::evaluate(&truth, &masses, weights, (samples, args.seed, sampler)))
         .transpose()?;
-    let (cascade, cascade_networks) = if wants(TableArg::Cascade) {
-        let settings = (samples, args.seed, choice);
-        let (rows, sources) = eval_cascade::evaluate(&truth, &masses, weights, settings)?;
-        (Some(rows), sources)
-    } else {
-        (None, Vec::new())
-    };
+    if let Some(dir) = &args.plots {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    let plot = |name: &str| args.plots.as_ref().map(|dir| dir.join(name));
+    if let (Some((_, pools)), Some(path)) = (&trajectories, plot("accelerations.png")) {
+        eval_plots::plot_accelerations(pools, &path)?;
+    }
+    let cascade = wants(TableArg::Cascade)
+        .then(|| eval_cascade::evaluate(&truth, &masses, weights, (samples, args.seed, choice)))
+        .transpose()?;
+    if let Some(cascade) = &cascade {
+        if let Some(path) = plot("contacts.png") {
+            eval_plots::plot_contact_maps(&cascade.contact_maps, &cascade.right_hand, &path)?;
+        }
+        if let Some(path) = plot("frames.png") {
+            eval_plots::plot_frames(&cascade.examples, &path)?;
+        }
+    }
     let variety = wants(TableArg::Variety)
         .then(|| {
             let settings = VarietySettings {
@@ -83,6 +99,9 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     let plausibility = wants(TableArg::Plausibility)
         .then(|| eval_plausibility::evaluate(&masses, weights, (samples, args.seed, choice)))
         .transpose()?;
+    let hand_terms = wants(TableArg::Hands)
+        .then(|| eval_hand_terms::evaluate(&truth, &masses, weights, (samples, args.seed, sampler)))
+        .transpose()?;
     let timing = wants(TableArg::Timing)
         .then(|| eval_timing::evaluate(&truth, &masses, weights))
         .transpose()?;
@@ -93,11 +112,14 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         sampler,
         samples_per_condition: samples,
         quick: args.quick,
-        trajectories,
-        cascade,
-        cascade_networks,
+        trajectories: trajectories.map(|(rows, _)| rows),
+        cascade_networks: cascade
+            .as_ref()
+            .map_or_else(Vec::new, |c| c.sources.clone()),
+        cascade: cascade.as_ref().map(|c| c.rows.clone()),
         variety,
         plausibility,
+        hand_terms,
         timing,
     };
     let markdown = markdown(&report);
@@ -147,6 +169,9 @@ fn markdown(report: &Report) -> String {
     }
     if let Some(rows) = &report.plausibility {
         text.push_str(&eval_plausibility::markdown(rows));
+    }
+    if let Some(table) = &report.hand_terms {
+        text.push_str(&eval_hand_terms::markdown(table));
     }
     if let Some(rows) = &report.timing {
         text.push_str(&eval_timing::markdown(rows));

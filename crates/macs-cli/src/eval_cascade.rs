@@ -8,8 +8,9 @@ use std::path::Path;
 use anyhow::Context;
 use macs::core::action::Action;
 use macs::core::burn::tensor::Device;
-use macs::core::data::{Clip, TWO_HAND_KEYPOINTS};
-use macs::core::hand::{HandRegion, KEYPOINT_COUNT};
+use macs::core::data::Clip;
+use macs::core::glam::DVec3;
+use macs::core::hand::HandRegion;
 use macs::core::metrics::{
     AccelerationPool, BoneLengths, KeypointFrame, ObjectMotion, PlausibilityTally, RegionContacts,
     counts_for_touch,
@@ -19,6 +20,7 @@ use macs::{Motion, Pipeline, Request, SamplerChoice};
 use ndarray::Array3;
 use serde::Serialize;
 
+use crate::eval_hand_terms::object_relative;
 use crate::network_files::read_network;
 
 /// One training mass of the cascade table.
@@ -42,28 +44,59 @@ pub struct CascadeRow {
     m_touch_percent: Option<f64>,
 }
 
-/// Runs the pipeline of `weights` (each network from its folder there, the shipped one where
-/// the folder has none) for every mass of `truth`, every action, `samples` seeds from `seed`.
-pub fn evaluate(
-    truth: &[Clip],
+/// What the cascade evaluation measured, and what the plots draw from it.
+pub struct Cascade {
+    /// One row per training mass.
+    pub rows: Vec<CascadeRow>,
+    /// Which network came from where.
+    pub sources: Vec<String>,
+    /// Per training mass, ConNet's mean contact probability of each right-hand vertex over
+    /// every frame of every motion.
+    pub contact_maps: Vec<(f64, Vec<f32>)>,
+    /// One motion per action (the first seed) at the heaviest mass, for the frame plots.
+    pub examples: Vec<Motion>,
+    /// The right hand's rest vertices and normals, for the contact-map plots.
+    pub right_hand: (Vec<DVec3>, Vec<DVec3>),
+}
+
+/// `samples` requests (seeds from `seed`) for every mass of `masses` and every action.
+pub fn request_grid(
     masses: &[f64],
-    weights: &Path,
     (samples, seed, sampler): (usize, u64, SamplerChoice),
-) -> anyhow::Result<(Vec<CascadeRow>, Vec<String>)> {
-    let (pipeline, sources) = load_pipeline(weights)?;
-    let regions = HandRegion::of_vertices(pipeline.hand_models()[0].template().weights());
-    let mut rows = Vec::new();
-    for &mass in masses {
-        let requests: Vec<Request> = Action::ALL
-            .into_iter()
-            .flat_map(|action| {
+) -> Vec<Request> {
+    masses
+        .iter()
+        .flat_map(|&mass| {
+            Action::ALL.into_iter().flat_map(move |action| {
                 (0..samples as u64).map(move |k| Request {
                     seed: seed + k,
                     sampler,
                     ..Request::new(mass, action)
                 })
             })
-            .collect();
+        })
+        .collect()
+}
+
+/// Runs the pipeline of `weights` (each network from its folder there, the shipped one where
+/// the folder has none) for every mass of `truth`, every action, `samples` seeds from `seed`.
+pub fn evaluate(
+    truth: &[Clip],
+    masses: &[f64],
+    weights: &Path,
+    settings: (usize, u64, SamplerChoice),
+) -> anyhow::Result<Cascade> {
+    let (pipeline, sources) = load_pipeline(weights)?;
+    let right = &pipeline.hand_models()[1];
+    let right_hand = (
+        right.rest_vertices().to_vec(),
+        right.rest_normals().to_vec(),
+    );
+    let regions = HandRegion::of_vertices(pipeline.hand_models()[0].template().weights());
+    let (mut rows, mut contact_maps, mut examples) = (Vec::new(), Vec::new(), Vec::new());
+    let heaviest = masses.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    for &mass in masses {
+        let requests = request_grid(&[mass], settings);
         let motions = pipeline
             .synthesize_all(&requests)
             .into_iter()
@@ -71,8 +104,34 @@ pub fn evaluate(
             .with_context(|| format!("synthesizing at {mass} kg"))?;
         let clips: Vec<&Clip> = truth.iter().filter(|c| c.mass_kg() == mass).collect();
         rows.push(row(mass, &clips, &motions, &regions)?);
+        contact_maps.push((mass, mean_right_contacts(&motions, right_hand.0.len())));
+        if mass == heaviest {
+            examples = motions.into_iter().step_by(settings.0.max(1)).collect();
+        }
     }
-    Ok((rows, sources))
+    Ok(Cascade {
+        rows,
+        sources,
+        contact_maps,
+        examples,
+        right_hand,
+    })
+}
+
+/// ConNet's contact probability of each right-hand vertex, averaged over every frame of
+/// `motions`.
+fn mean_right_contacts(motions: &[Motion], vertices: usize) -> Vec<f32> {
+    let mut sum = vec![0.0f64; vertices];
+    let mut frames = 0usize;
+    for frame in motions.iter().flat_map(|m| &m.contacts) {
+        for (total, &p) in sum.iter_mut().zip(&frame[1]) {
+            *total += f64::from(p);
+        }
+        frames += 1;
+    }
+    sum.into_iter()
+        .map(|total| (total / frames.max(1) as f64) as f32)
+        .collect()
 }
 
 fn row(
@@ -125,12 +184,7 @@ fn row(
 /// HandDiff's keypoints of `motion` relative to the object centre, `[frame, 42, xyz]`: the
 /// frame clips store them in.
 fn object_relative_keypoints(motion: &Motion) -> Array3<f32> {
-    let frames = motion.frame_count();
-    Array3::from_shape_fn((frames, TWO_HAND_KEYPOINTS, 3), |(f, k, c)| {
-        let (side, joint) = (k / KEYPOINT_COUNT, k % KEYPOINT_COUNT);
-        let point = motion.keypoints[f][side][joint] - motion.object_poses[f].translation;
-        point[c] as f32
-    })
+    object_relative(&motion.object_poses, &motion.keypoints)
 }
 
 /// The pipeline with each network from `dir/<name>/` where it has `weights.bpk`, else the

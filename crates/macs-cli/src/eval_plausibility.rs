@@ -7,13 +7,12 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use anyhow::Context;
-use macs::core::action::Action;
 use macs::core::metrics::{Plausibility, PlausibilityTally, counts_for_touch};
 use macs::fit::{FitConfig, FitWeights};
-use macs::{Motion, Request, SamplerChoice};
+use macs::{Motion, SamplerChoice};
 use serde::Serialize;
 
-use crate::eval_cascade::load_pipeline;
+use crate::eval_cascade::{load_pipeline, request_grid};
 
 /// One row of Table 2.
 #[derive(Debug, Clone, Serialize)]
@@ -66,18 +65,7 @@ pub fn evaluate(
     (samples, seed, sampler): (usize, u64, SamplerChoice),
 ) -> anyhow::Result<Vec<PlausibilityRow>> {
     let (pipeline, _) = load_pipeline(weights)?;
-    let requests: Vec<Request> = masses
-        .iter()
-        .flat_map(|&mass| {
-            Action::ALL.into_iter().flat_map(move |action| {
-                (0..samples as u64).map(move |k| Request {
-                    seed: seed + k,
-                    sampler,
-                    ..Request::new(mass, action)
-                })
-            })
-        })
-        .collect();
+    let requests = request_grid(masses, (samples, seed, sampler));
     let mut rows = Vec::new();
     for (method, fit) in fits() {
         let pipeline = pipeline.clone().with_fit(fit);

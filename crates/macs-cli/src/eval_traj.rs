@@ -34,6 +34,13 @@ pub struct TrajRow {
     acc_dist_no_mass_m_s2: Option<f64>,
 }
 
+/// The pooled object-acceleration magnitudes of one mass, for the histograms.
+pub struct AccelerationPools {
+    pub mass_kg: f64,
+    pub truth_m_s2: Vec<f64>,
+    pub ours_m_s2: Vec<f64>,
+}
+
 /// The trajectory table of TrajDiff from `weights/traj` (the shipped one when missing), and of
 /// `weights/traj_no_mass` for the last column when it is there.
 pub fn evaluate(
@@ -41,7 +48,7 @@ pub fn evaluate(
     masses: &[f64],
     weights: &Path,
     (samples, seed, sampler): (usize, u64, Sampler),
-) -> anyhow::Result<Vec<TrajRow>> {
+) -> anyhow::Result<(Vec<TrajRow>, Vec<AccelerationPools>)> {
     let device = Device::flex();
     let load = |name: &str| -> anyhow::Result<Option<TrajGenerator>> {
         let Some((config, bytes)) = read_network(weights, name)? else {
@@ -70,7 +77,7 @@ pub fn evaluate(
     let generated = generate(&traj)?;
     let generated_no_mass = no_mass.as_ref().map(generate).transpose()?;
 
-    let mut rows = Vec::new();
+    let (mut rows, mut pools) = (Vec::new(), Vec::new());
     for &mass in masses {
         let of_mass = |tracks: &[Vec<DVec3>]| -> Vec<Vec<DVec3>> {
             requests
@@ -106,8 +113,13 @@ pub fn evaluate(
             acc_dist_m_s2: wasserstein_1(&our_acc, &truth_acc)?,
             acc_dist_no_mass_m_s2: acc_dist_no_mass,
         });
+        pools.push(AccelerationPools {
+            mass_kg: mass,
+            truth_m_s2: truth_acc,
+            ours_m_s2: our_acc,
+        });
     }
-    Ok(rows)
+    Ok((rows, pools))
 }
 
 /// Mean per-track peak speed and peak acceleration (over all frames: a generated trajectory

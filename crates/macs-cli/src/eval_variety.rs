@@ -12,9 +12,8 @@ use std::path::Path;
 use anyhow::{Context, bail};
 use macs::core::action::Action;
 use macs::core::burn::tensor::{Device, Tensor, TensorData};
-use macs::core::data::{Clip, TWO_HAND_KEYPOINTS};
+use macs::core::data::Clip;
 use macs::core::diffusion::Sampler;
-use macs::core::hand::KEYPOINT_COUNT;
 use macs::core::metrics::{DiversityOptions, Variety, heavier_choice_percent, variety};
 use macs::core::nets::{
     BaselineGenerator, FrameKeypoints, HandGenerator, KEYPOINT_CHANNELS, MotionRequest,
@@ -25,6 +24,7 @@ use macs::core::rotation::RigidTransform;
 use serde::Serialize;
 
 use crate::eval::condition_grid;
+use crate::eval_hand_terms::object_relative;
 use crate::network_files::read_network;
 
 /// The two masses of the user study's pairs.
@@ -168,14 +168,9 @@ fn recognise_generated(
     let frames = trajectory.dims()[2];
     let mut values = Vec::with_capacity(views.len() * KEYPOINT_CHANNELS * frames);
     for (track, keypoints) in generated.tracks.iter().zip(&generated.keypoints) {
-        for k in 0..TWO_HAND_KEYPOINTS {
-            let (side, joint) = (k / KEYPOINT_COUNT, k % KEYPOINT_COUNT);
-            for axis in 0..3 {
-                values.extend(
-                    (0..frames)
-                        .map(|f| (keypoints[f][side][joint] - track[f].translation)[axis] as f32),
-                );
-            }
+        let relative = object_relative(track, keypoints); // [frame, 42, xyz]
+        for channel in 0..KEYPOINT_CHANNELS {
+            values.extend((0..frames).map(|f| relative[[f, channel / 3, channel % 3]]));
         }
     }
     let shape = [views.len(), KEYPOINT_CHANNELS, frames];
@@ -463,6 +458,7 @@ pub fn markdown(report: &VarietyReport) -> String {
 #[allow(clippy::unwrap_used, clippy::expect_used)]
 mod tests {
     use macs::core::glam::DVec3;
+    use macs::core::hand::KEYPOINT_COUNT;
     use macs::core::nets::ContactDataStats;
     use macs::core::rotation::Rotation6d;
 

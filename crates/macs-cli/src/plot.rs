@@ -9,7 +9,7 @@ use plotters::prelude::*;
 
 const FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 
-fn register_font() -> anyhow::Result<()> {
+pub fn register_font() -> anyhow::Result<()> {
     plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
         .map_err(|_| anyhow!("the embedded font does not load"))
 }
@@ -112,7 +112,7 @@ pub fn plot_losses(log: &LossLog, model: &str, path: &Path) -> anyhow::Result<()
 }
 
 /// Encodes an RGB buffer as PNG and writes it atomically.
-fn write_png(
+pub fn write_png(
     width: u32,
     height: u32,
     pixels: Vec<u8>,

@@ -16,7 +16,9 @@ use macs::core::nets::{
 };
 use macs::core::training::{LossLog, RunSettings, RunSummary, StepReport, train};
 
-use crate::args::{DeviceArg, HandArchArg, ModelArg, PaddingArg, PredictArg, TrainArgs};
+use crate::args::{
+    DeviceArg, HandArchArg, LossTermArg, ModelArg, PaddingArg, PredictArg, TrainArgs,
+};
 use crate::clips::load_clips;
 use crate::plot::plot_losses;
 
@@ -114,6 +116,13 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
             "--steps, --batch and --lr do not apply to all; train the networks one at a time to set them"
         );
     }
+    if !args.without.is_empty()
+        && networks
+            .iter()
+            .any(|n| !matches!(n, Network::Traj | Network::Hand))
+    {
+        bail!("--without applies to the diffusion models (traj, hand) only");
+    }
     if args.no_mass && networks.iter().any(|n| !n.has_mass_switch()) {
         bail!("--no-mass applies to the generators (traj, hand, vae, vaegan) only");
     }
@@ -132,6 +141,14 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
         PaddingArg::Zeros => FramePadding::Zeros,
         PaddingArg::Edge => FramePadding::Edge,
     };
+    // A term's weight, or 0 when --without names it.
+    let kept = |term: LossTermArg, weight: f64| {
+        if args.without.contains(&term) {
+            0.0
+        } else {
+            weight
+        }
+    };
     let mut summaries = Vec::new();
     for network in networks {
         let settings = settings(args, network);
@@ -142,7 +159,13 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
                     .with_mass_conditioned(!args.no_mass)
                     .with_prediction(prediction)
                     .with_frame_padding(frame_padding);
-                let task = TrajTraining::new(config, TrajLossWeights::new(), clips.clone())?;
+                let paper = TrajLossWeights::new();
+                let weights = TrajLossWeights {
+                    vel: kept(LossTermArg::Vel, paper.vel),
+                    acc: kept(LossTermArg::Acc, paper.acc),
+                    ..paper
+                };
+                let task = TrajTraining::new(config, weights, clips.clone())?;
                 run_task(&task, &settings, args, &device)?
             }
             Network::Hand => {
@@ -156,7 +179,13 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
                     .with_mass_conditioned(!args.no_mass)
                     .with_prediction(prediction)
                     .with_frame_padding(frame_padding);
-                let task = HandTraining::new(config, HandLossWeights::new(), clips.clone())?;
+                let paper = HandLossWeights::new();
+                let weights = HandLossWeights {
+                    vel: kept(LossTermArg::Vel, paper.vel),
+                    acc: kept(LossTermArg::Acc, paper.acc),
+                    ..paper
+                };
+                let task = HandTraining::new(config, weights, clips.clone())?;
                 run_task(&task, &settings, args, &device)?
             }
             Network::Contact => {
@@ -245,11 +274,15 @@ fn run_task<T: Trainable>(
     args: &TrainArgs,
     device: &Device,
 ) -> anyhow::Result<RunSummary> {
-    let name = if args.no_mass {
-        format!("{}_no_mass", task.name())
-    } else {
-        task.name().to_owned()
-    };
+    let mut name = task.name().to_owned();
+    if args.no_mass {
+        name.push_str("_no_mass");
+    }
+    for (term, suffix) in [(LossTermArg::Vel, "_no_vel"), (LossTermArg::Acc, "_no_acc")] {
+        if args.without.contains(&term) {
+            name.push_str(suffix);
+        }
+    }
     let out = &args.out.join(name);
     let bar = ProgressBar::new(settings.steps as u64);
     bar.set_style(

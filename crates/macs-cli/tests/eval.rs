@@ -18,7 +18,7 @@ fn a_quick_evaluation_writes_every_table() {
     run("capture --out data --takes 2 --subjects 0,4 --masses 2,4.9");
     run("train recognizers --data data --out weights --steps 20");
     let stdout = run(
-        "eval --data data --weights weights --quick --sampler fast --out results.md --json results.json",
+        "eval --data data --weights weights --quick --sampler fast --out results.md --json results.json --plots plots",
     );
     let markdown = std::fs::read_to_string(dir.path().join("results.md")).unwrap();
     assert_eq!(markdown, stdout);
@@ -28,6 +28,7 @@ fn a_quick_evaluation_writes_every_table() {
         "Table 1",
         "Mass probe",
         "Table 2",
+        "Table 3",
         "Table 5",
     ] {
         assert!(markdown.contains(heading), "no “{heading}” in:\n{markdown}");
@@ -49,6 +50,15 @@ fn a_quick_evaluation_writes_every_table() {
     }
     let probe = report["variety"]["probe"]["ours_percent"].as_f64().unwrap();
     assert!((0.0..=100.0).contains(&probe));
+    for plot in ["accelerations", "contacts", "frames"] {
+        let png = std::fs::read(dir.path().join(format!("plots/{plot}.png"))).unwrap();
+        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{plot}");
+    }
+    let hands = report["hand_terms"]["rows"].as_array().unwrap();
+    assert_eq!(
+        hands[0]["variant"], "Ours",
+        "the shipped HandDiff stands in"
+    );
     let timing = report["timing"].as_array().unwrap();
     assert!(timing.last().unwrap()["mass_kg"].is_null(), "a pooled row");
 }
