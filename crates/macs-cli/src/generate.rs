@@ -49,13 +49,25 @@ pub fn run(args: &GenerateArgs) -> anyhow::Result<()> {
             (i, path)
         })
         .collect();
+    // Fail before minutes of synthesis, not after.
     if batch {
+        if args.out.exists() && !args.out.is_dir() {
+            bail!(
+                "cannot write the batch into {}: it is a file, not a directory",
+                args.out.display()
+            );
+        }
         std::fs::create_dir_all(&args.out)
             .with_context(|| format!("creating {}", args.out.display()))?;
-    } else {
-        // Fail before minutes of synthesis, not after.
-        let parent = args.out.parent().filter(|p| !p.as_os_str().is_empty());
-        if parent.is_some_and(|p| !p.is_dir()) {
+    } else if let Some(parent) = args.out.parent().filter(|p| !p.as_os_str().is_empty()) {
+        if parent.is_file() {
+            bail!(
+                "cannot write {}: {} is a file, not a directory",
+                args.out.display(),
+                parent.display()
+            );
+        }
+        if !parent.is_dir() {
             bail!(
                 "cannot write {}: its directory does not exist",
                 args.out.display()

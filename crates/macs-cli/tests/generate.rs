@@ -61,14 +61,25 @@ fn bad_inputs_exit_non_zero_with_a_message_and_leave_no_file() {
         keep.sort_unstable();
         only(dir.path(), &keep);
     }
-    let outputs: &[(&str, &str)] = &[
-        ("clip.txt", "must end in .glb, .json or .npz"),
-        ("no/such/dir/clip.json", "no/such/dir/clip.json"),
+    // Outputs that cannot be written, whoever runs the test (root may write anywhere, but not
+    // into a file as if it were a directory).
+    let outputs: &[(&[&str], &str)] = &[
+        (&["--out", "clip.txt"], "must end in .glb, .json or .npz"),
+        (&["--out", "no/such/dir/clip.json"], "no/such/dir/clip.json"),
+        (&["--out", "one.csv/clip.json"], "one.csv is a file"),
+        (
+            &["--out", "one.csv", "--count", "2", "--format", "json"],
+            "one.csv: it is a file",
+        ),
     ];
-    for (out, message) in outputs {
-        let args = ["generate", "--mass", "2", "--action", "hold", "--out", out];
+    for (extra, message) in outputs {
+        let mut args = vec!["generate", "--mass", "2", "--action", "hold"];
+        args.extend(*extra);
         let (ok, _, stderr) = macs(dir.path(), &args);
-        assert!(!ok && stderr.contains(message), "{out}: {stderr}");
+        assert!(!ok && stderr.contains(message), "{extra:?}: {stderr}");
+        let mut keep = inputs.to_vec();
+        keep.sort_unstable();
+        only(dir.path(), &keep);
     }
     let (ok, _, stderr) = macs(
         dir.path(),
