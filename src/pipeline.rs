@@ -149,22 +149,8 @@ impl Pipeline {
             ControlFlow::Continue(()) => Ok(()),
             ControlFlow::Break(()) => Err(PipelineError::Cancelled { stage }),
         };
-        let mut warnings = Vec::new();
+        let (object, warnings) = self.checked_object(request)?;
         let mass_kg = request.mass_kg;
-        if !(mass_kg.is_finite() && mass_kg > 0.0) {
-            return Err(PipelineError::InvalidMass { mass_kg });
-        }
-        if !ACCEPTED_MASS_KG.contains(&mass_kg) {
-            return Err(PipelineError::MassOutOfRange { mass_kg });
-        }
-        if !TRUSTED_MASS_KG.contains(&mass_kg) {
-            warnings.push(format!(
-                "{mass_kg} kg is outside the trained range [{}, {}] kg: the motion is an extrapolation",
-                TRUSTED_MASS_KG.start(),
-                TRUSTED_MASS_KG.end()
-            ));
-        }
-        let object = request.object.build(mass_kg)?;
         let condition = MotionRequest {
             mass_kg,
             action: Some(request.action),
@@ -226,10 +212,86 @@ impl Pipeline {
         })
     }
 
+    /// The last two stages alone: ConNet's contacts and the fit for object poses and both
+    /// hands' keypoints that came from elsewhere (a baseline generator, a capture, another
+    /// model), with `request` giving the mass, action and object. The poses and keypoints are
+    /// used as given (world frame, one entry per frame); the request's trajectory and seed are
+    /// not used.
+    ///
+    /// # Errors
+    ///
+    /// [`PipelineError::InvalidTrajectory`] when the poses and keypoints differ in length or
+    /// are empty, the mass and object errors of [`Pipeline::synthesize`], and the networks'
+    /// and the fit's.
+    pub fn complete(
+        &self,
+        request: &Request,
+        object_poses: Vec<RigidTransform>,
+        keypoints: Vec<FrameKeypoints>,
+    ) -> Result<Motion, PipelineError> {
+        if object_poses.is_empty() || object_poses.len() != keypoints.len() {
+            return Err(PipelineError::InvalidTrajectory {
+                reason: format!(
+                    "{} object poses for {} frames of keypoints",
+                    object_poses.len(),
+                    keypoints.len()
+                ),
+            });
+        }
+        let (object, warnings) = self.checked_object(request)?;
+        let condition = MotionRequest {
+            mass_kg: request.mass_kg,
+            action: Some(request.action),
+        };
+        let mut clock = Stopwatch::start();
+        let contacts = self
+            .contacts
+            .predict(&[&object_poses], &[&keypoints], &[condition], &self.device)?
+            .remove(0);
+        let contacts_s = clock.lap();
+        let hands = self.fit(&object, request, &object_poses, &keypoints, &contacts)?;
+        Ok(Motion {
+            timings: StageTimings {
+                contacts_s,
+                fit_s: clock.lap(),
+                ..StageTimings::default()
+            },
+            request: request.clone(),
+            fps: FPS,
+            object,
+            object_poses,
+            keypoints,
+            contacts,
+            hands,
+            warnings,
+        })
+    }
+
     /// Synthesizes many clips on all cores; each result is exactly what [`Pipeline::synthesize`]
     /// gives for its request, in the order of `requests`.
     pub fn synthesize_all(&self, requests: &[Request]) -> Vec<Result<Motion, PipelineError>> {
         requests.par_iter().map(|r| self.synthesize(r)).collect()
+    }
+
+    /// The request's object, after the mass checks every synthesis makes, and the warnings
+    /// they leave (a mass outside the trained range).
+    fn checked_object(&self, request: &Request) -> Result<(Object, Vec<String>), PipelineError> {
+        let mut warnings = Vec::new();
+        let mass_kg = request.mass_kg;
+        if !(mass_kg.is_finite() && mass_kg > 0.0) {
+            return Err(PipelineError::InvalidMass { mass_kg });
+        }
+        if !ACCEPTED_MASS_KG.contains(&mass_kg) {
+            return Err(PipelineError::MassOutOfRange { mass_kg });
+        }
+        if !TRUSTED_MASS_KG.contains(&mass_kg) {
+            warnings.push(format!(
+                "{mass_kg} kg is outside the trained range [{}, {}] kg: the motion is an extrapolation",
+                TRUSTED_MASS_KG.start(),
+                TRUSTED_MASS_KG.end()
+            ));
+        }
+        Ok((request.object.build(mass_kg)?, warnings))
     }
 
     fn sampled_trajectory(

@@ -58,6 +58,41 @@ fn an_observer_sees_every_stage_in_order_and_can_stop_before_any() {
 }
 
 #[test]
+fn completing_a_synthesis_from_its_own_poses_and_keypoints_gives_the_same_hands() {
+    let request = Request::new(3.6, Action::Move);
+    let motion = pipeline().synthesize(&request).unwrap();
+    let again = pipeline()
+        .complete(
+            &request,
+            motion.object_poses.clone(),
+            motion.keypoints.clone(),
+        )
+        .unwrap();
+    assert_eq!(again.contacts, motion.contacts);
+    let vertices =
+        |m: &Motion| -> Vec<Vec<DVec3>> { m.hands.iter().map(|f| f.vertices[1].clone()).collect() };
+    assert_eq!(vertices(&again), vertices(&motion));
+    assert_eq!(again.timings.trajectory_s, 0.0);
+
+    let short = motion.keypoints[..10].to_vec();
+    let error = pipeline()
+        .complete(&request, motion.object_poses.clone(), short)
+        .unwrap_err();
+    assert!(
+        matches!(error, PipelineError::InvalidTrajectory { .. }),
+        "{error}"
+    );
+    let heavy = Request::new(1e9, Action::Move);
+    let error = pipeline()
+        .complete(&heavy, motion.object_poses, motion.keypoints)
+        .unwrap_err();
+    assert!(
+        matches!(error, PipelineError::MassOutOfRange { .. }),
+        "{error}"
+    );
+}
+
+#[test]
 fn every_action_at_a_light_and_a_heavy_mass_is_finite_in_contact_and_mass_ordered() {
     let masses = [0.2, 5.0];
     let requests: Vec<Request> = masses

@@ -1,18 +1,23 @@
-//! `macs eval --plausibility`: the paper's Table 2, physical plausibility of the whole cascade
-//! pooled over every training mass and action, with the fit's ablations (without L_touch,
-//! without L_col). The networks are sampled once per request seed, so the rows differ only in
-//! the fit.
+//! `macs eval --tables plausibility`: the paper's Table 2, physical plausibility of the whole
+//! cascade pooled over every training mass and action, with the fit's ablations (without
+//! L_touch, without L_col; the networks draw the same samples for each, so those rows differ
+//! only in the fit), and the VAE and VAE-GAN baselines in place of TrajDiff and HandDiff,
+//! followed by the same ConNet and fit (`Pipeline::complete`) where `--weights` has them.
 
 use std::fmt::Write as _;
 use std::path::Path;
 
 use anyhow::Context;
+use macs::core::burn::tensor::Device;
 use macs::core::metrics::{Plausibility, PlausibilityTally, counts_for_touch};
+use macs::core::nets::MotionRequest;
 use macs::fit::{FitConfig, FitWeights};
 use macs::{Motion, SamplerChoice};
+use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::eval_cascade::{load_pipeline, request_grid};
+use crate::eval_variety::baseline_generators;
 
 /// One row of Table 2.
 #[derive(Debug, Clone, Serialize)]
@@ -74,20 +79,46 @@ pub fn evaluate(
             .into_iter()
             .collect::<Result<Vec<Motion>, _>>()
             .with_context(|| format!("synthesizing for {method}"))?;
-        let mut tally = PlausibilityTally::new();
-        for motion in &motions {
-            tally.add_clip(
-                &motion.measured_contacts()?,
-                counts_for_touch(motion.request.action),
-            );
-        }
-        rows.push(PlausibilityRow {
-            method,
-            clips: motions.len(),
-            plausibility: tally.report()?,
-        });
+        rows.push(row(method, &motions)?);
+    }
+    let device = Device::flex();
+    let conditions: Vec<MotionRequest> = requests
+        .iter()
+        .map(|r| MotionRequest {
+            mass_kg: r.mass_kg,
+            action: Some(r.action),
+        })
+        .collect();
+    for (method, kind) in [("VAE", "vae"), ("VAE-GAN", "vaegan")] {
+        let Some(generators) = baseline_generators(weights, kind, &device)? else {
+            continue;
+        };
+        let generated = generators.generate(&conditions, pipeline.frames(), seed, &device)?;
+        let motions = requests
+            .par_iter()
+            .zip(generated.tracks.into_par_iter())
+            .zip(generated.keypoints.into_par_iter())
+            .map(|((request, track), keypoints)| pipeline.complete(request, track, keypoints))
+            .collect::<Result<Vec<Motion>, _>>()
+            .with_context(|| format!("fitting the {method} motions"))?;
+        rows.push(row(method, &motions)?);
     }
     Ok(rows)
+}
+
+fn row(method: &'static str, motions: &[Motion]) -> anyhow::Result<PlausibilityRow> {
+    let mut tally = PlausibilityTally::new();
+    for motion in motions {
+        tally.add_clip(
+            &motion.measured_contacts()?,
+            counts_for_touch(motion.request.action),
+        );
+    }
+    Ok(PlausibilityRow {
+        method,
+        clips: motions.len(),
+        plausibility: tally.report()?,
+    })
 }
 
 /// Table 2 in Markdown, the paper's numbers beside ours.

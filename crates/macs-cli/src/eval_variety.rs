@@ -70,20 +70,21 @@ pub struct VarietyReport {
 }
 
 /// A generated set of motions: requests, object tracks and world keypoints.
-struct Generated {
-    requests: Vec<MotionRequest>,
-    tracks: Vec<Vec<RigidTransform>>,
-    keypoints: Vec<Vec<FrameKeypoints>>,
+pub struct Generated {
+    pub requests: Vec<MotionRequest>,
+    pub tracks: Vec<Vec<RigidTransform>>,
+    pub keypoints: Vec<Vec<FrameKeypoints>>,
 }
 
 /// The trajectory and hand generators of one row.
-enum Generators {
+pub enum Generators {
     Diffusion(Box<TrajGenerator>, Box<HandGenerator>, Sampler),
     Baseline(Box<BaselineGenerator>, Box<BaselineGenerator>),
 }
 
 impl Generators {
-    fn generate(
+    /// Object tracks and both hands' keypoints for `requests`, drawn from `seed`.
+    pub fn generate(
         &self,
         requests: &[MotionRequest],
         frames: usize,
@@ -298,7 +299,7 @@ fn diffusion_generators(settings: &VarietySettings) -> anyhow::Result<Generators
 }
 
 /// The baseline pair `<kind>_traj` and `<kind>_hand` from `dir`, if both are there.
-fn baseline_generators(
+pub fn baseline_generators(
     dir: &Path,
     kind: &str,
     device: &Device,

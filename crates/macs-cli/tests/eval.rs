@@ -15,8 +15,11 @@ fn a_quick_evaluation_writes_every_table() {
         assert!(ok, "macs {line}: {stderr}");
         stdout
     };
-    run("capture --out data --takes 2 --subjects 0,4 --masses 2,4.9");
+    run("capture --out data --takes 2 --subjects 0,4 --masses 4.9");
     run("train recognizers --data data --out weights --steps 20");
+    // Barely trained baselines: enough to check that they take the diffusion models' place.
+    run("train vae --data data --out weights --steps 2 --batch 4");
+    run("train vaegan --data data --out weights --steps 2 --batch 4");
     let stdout = run(
         "eval --data data --weights weights --quick --sampler fast --out results.md --json results.json --plots plots",
     );
@@ -36,15 +39,28 @@ fn a_quick_evaluation_writes_every_table() {
     let report: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.path().join("results.json")).unwrap()).unwrap();
     let rows = report["plausibility"].as_array().unwrap();
-    assert_eq!(rows.len(), 3, "ours and the two fit ablations");
+    let methods: Vec<&str> = rows.iter().map(|r| r["method"].as_str().unwrap()).collect();
+    assert_eq!(
+        methods,
+        [
+            "Ours",
+            "Ours w/o L_touch",
+            "Ours w/o L_col",
+            "VAE",
+            "VAE-GAN"
+        ]
+    );
     for row in rows {
         let m_col = row["plausibility"]["m_col_percent"].as_f64().unwrap();
         assert!((0.0..=100.0).contains(&m_col), "{row}");
         assert!(row["plausibility"]["m_dist_mm"].as_f64().unwrap() >= 0.0);
     }
     let variety = report["variety"]["rows"].as_array().unwrap();
-    assert_eq!(variety[0]["source"], "GT");
-    assert_eq!(variety[1]["source"], "Ours");
+    let sources: Vec<&str> = variety
+        .iter()
+        .map(|r| r["source"].as_str().unwrap())
+        .collect();
+    assert_eq!(sources, ["GT", "Ours", "VAE", "VAE-GAN"]);
     for row in variety {
         assert!(row["trajectory"]["diversity"]["mean"].as_f64().unwrap() > 0.0);
     }
