@@ -148,25 +148,42 @@ fn summarise(tracks: &[Vec<DVec3>], fps: f64) -> anyhow::Result<(ObjectMotion, V
 
 /// The trajectory table in Markdown.
 pub fn markdown(rows: &[TrajRow]) -> String {
-    let mut text = String::from("\n## Object trajectories (TrajDiff) per training mass\n\n");
+    let mut text = String::from(
+        "\n## Table 4: object trajectories (TrajDiff) per training mass, with and without mass\n\n",
+    );
     text.push_str(
-        "| mass (kg) | peak speed GT (m/s) | peak speed ours | peak acc. GT (m/s²) | peak acc. ours \
+        "acc. dist is the W1 distance of the pooled object-acceleration magnitudes (m/s²) to the \
+         held-out clips'; the paper's values, from its own capture, in brackets.\n\n\
+         | mass (kg) | peak speed GT (m/s) | peak speed ours | peak acc. GT (m/s²) | peak acc. ours \
          | acc. dist ours | acc. dist w/o mass |\n|---|---|---|---|---|---|---|\n",
     );
     for row in rows {
+        let paper = PAPER_TABLE_4.iter().find(|p| p.0 == row.mass_kg);
+        let bracket = |value: Option<f64>| value.map_or(String::new(), |v| format!(" [{v}]"));
         let no_mass = row
             .acc_dist_no_mass_m_s2
             .map_or_else(|| "–".to_owned(), |d| format!("{d:.3}"));
         let _ = writeln!(
             text,
-            "| {} | {:.3} | {:.3} | {:.2} | {:.2} | {:.3} | {no_mass} |",
+            "| {} | {:.3} | {:.3} | {:.2} | {:.2} | {:.3}{} | {no_mass}{} |",
             row.mass_kg,
             row.truth_peak_speed_m_s,
             row.generated_peak_speed_m_s,
             row.truth_peak_acceleration_m_s2,
             row.generated_peak_acceleration_m_s2,
             row.acc_dist_m_s2,
+            bracket(paper.map(|p| p.1)),
+            bracket(paper.map(|p| p.2)),
         );
     }
     text
 }
+
+/// The paper's Table 4: (mass, ours, without conditioning).
+const PAPER_TABLE_4: [(f64, f64, f64); 5] = [
+    (0.175, 0.006, 0.089),
+    (2.0, 0.010, 0.070),
+    (3.6, 0.012, 0.081),
+    (3.9, 0.011, 0.061),
+    (4.9, 0.011, 0.074),
+];

@@ -26,7 +26,7 @@ fn a_quick_evaluation_writes_every_table() {
     let markdown = std::fs::read_to_string(dir.path().join("results.md")).unwrap();
     assert_eq!(markdown, stdout);
     for heading in [
-        "Object trajectories",
+        "Table 4",
         "whole cascade",
         "Table 1",
         "Mass probe",
