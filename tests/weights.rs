@@ -5,7 +5,7 @@
 use macs::core::action::Action;
 use macs::core::burn::tensor::Device;
 use macs::core::diffusion::{DdimOptions, Sampler};
-use macs::core::nets::MotionRequest;
+use macs::core::nets::{MotionRequest, NetError};
 
 #[test]
 fn the_shipped_trajectory_model_samples_reproducibly() {
@@ -179,4 +179,37 @@ fn broken_or_mismatched_weight_files_are_errors_not_panics() {
         TrajGenerator::load(wider.as_bytes(), &weights, &device).is_err(),
         "shape mismatch"
     );
+    // Sizes no network can be built with are config errors, before anything is allocated
+    // (the fuzzers found a panic on groups that do not divide the channels).
+    let config_text = String::from_utf8(config).unwrap();
+    for (from, to, expected) in [
+        (
+            "\"base_channels\": 64",
+            "\"base_channels\": 60",
+            "norm groups",
+        ),
+        (
+            "\"base_channels\": 64",
+            "\"base_channels\": 1000000000",
+            "base_channels",
+        ),
+        (
+            "\"base_channels\": 64",
+            "\"base_channels\": 0",
+            "base_channels",
+        ),
+        (
+            "\"diffusion_steps\": 300",
+            "\"diffusion_steps\": 0",
+            "diffusion_steps",
+        ),
+    ] {
+        let bad = config_text.replacen(from, to, 1);
+        assert_ne!(bad, config_text, "{to}");
+        let error = TrajGenerator::load(bad.as_bytes(), &weights, &device).unwrap_err();
+        assert!(
+            matches!(&error, NetError::Config { reason } if reason.contains(expected)),
+            "{to}: {error}"
+        );
+    }
 }

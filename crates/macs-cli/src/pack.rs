@@ -8,8 +8,8 @@ use macs::core::burn::module::Module;
 use macs::core::burn::tensor::Device;
 use macs::core::export::write_atomic;
 use macs::core::nets::{
-    BaselineConfig, ConNetConfig, HandDiffConfig, RatioNetConfig, RecognizerConfig, TrajDiffConfig,
-    half_precision_weights, load_weights, parse_config,
+    BaselineConfig, ConNetConfig, HandDiffConfig, NetworkConfig, RatioNetConfig, RecognizerConfig,
+    TrajDiffConfig, half_precision_weights, load_weights, parse_config,
 };
 
 use crate::args::PackArgs;
@@ -78,7 +78,7 @@ pub fn run(args: &PackArgs) -> anyhow::Result<()> {
 
 /// Loads `weights` into the model `config` describes (so a mismatch fails here, not in a
 /// user's game) and re-encodes it at half precision.
-fn half<C: serde::de::DeserializeOwned, M: Module>(
+fn half<C: NetworkConfig, M: Module>(
     config: &[u8],
     weights: &[u8],
     name: &'static str,

@@ -18,6 +18,9 @@ use serde::{Deserialize, Serialize};
 
 use super::activation::elu;
 use super::seeded::SeededInit;
+use super::weights::{
+    MAX_DIFFUSION_STEPS, MAX_DIFFUSION_WIDTH, NetworkConfig, check_groups, check_size,
+};
 use super::{
     FramePadding, HAND_CHANNELS, HandDataStats, TRAJ_CHANNELS, TrajDataStats, Vae1d, Vae1dConfig,
 };
@@ -240,6 +243,16 @@ impl Baseline {
         );
         self.generator
             .decode(z, frames, side, self.condition(condition))
+    }
+}
+
+impl NetworkConfig for BaselineConfig {
+    fn check(&self) -> Result<(), String> {
+        check_size("base_channels", self.base_channels, MAX_DIFFUSION_WIDTH)?;
+        check_groups(self.base_channels, self.generator().norm_groups)?;
+        check_size("latent_channels", self.latent_channels, 1024)?;
+        check_size("discriminator_channels", self.discriminator_channels, 4096)?;
+        check_size("reference_steps", self.reference_steps, MAX_DIFFUSION_STEPS)
     }
 }
 

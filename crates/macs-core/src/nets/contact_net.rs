@@ -30,6 +30,7 @@ use burn::tensor::{Device, Tensor};
 use super::activation::elu;
 use super::readback::floats;
 use super::seeded::SeededInit;
+use super::weights::{NetworkConfig, check_size};
 use super::{CONTACT_INPUT_CHANNELS, ContactDataStats, NetError};
 
 /// Everything that defines a ConNet besides its weights: the hand mesh it predicts for, its
@@ -169,6 +170,14 @@ pub fn frame_probabilities(probabilities: Tensor<3>) -> Result<Vec<Vec<[Vec<f32>
                 .collect()
         })
         .collect())
+}
+
+impl NetworkConfig for ConNetConfig {
+    fn check(&self) -> Result<(), String> {
+        check_size("vertex_count", self.vertex_count, 100_000)?;
+        check_size("hidden_channels", self.hidden_channels, 4096)?;
+        check_size("kernel_size", self.kernel_size, 31)
+    }
 }
 
 #[cfg(test)]

@@ -29,6 +29,9 @@ use burn::module::Module;
 use burn::tensor::{Device, Tensor};
 use serde::{Deserialize, Serialize};
 
+use super::weights::{
+    MAX_DIFFUSION_STEPS, MAX_DIFFUSION_WIDTH, NetworkConfig, check_groups, check_size,
+};
 use super::{
     FramePadding, HAND_CHANNELS, HandDataStats, TRAJ_CHANNELS, TrajDataStats, UNet1d, UNet1dConfig,
     UNet2d, UNet2dConfig,
@@ -273,6 +276,16 @@ fn forward_conv2d(
     unet.forward(x, t, condition) // [batch, 3, frames, 42]
         .permute([0, 3, 1, 2]) // [batch, 42, 3, frames]
         .reshape([batch, HAND_CHANNELS, frames]) // [batch, 126, frames]
+}
+
+impl NetworkConfig for HandDiffConfig {
+    fn check(&self) -> Result<(), String> {
+        let (HandArchitecture::Conv2d { base_channels }
+        | HandArchitecture::Temporal1d { base_channels }) = self.architecture;
+        check_size("base_channels", base_channels, MAX_DIFFUSION_WIDTH)?;
+        check_groups(base_channels, self.norm_groups)?;
+        check_size("diffusion_steps", self.diffusion_steps, MAX_DIFFUSION_STEPS)
+    }
 }
 
 #[cfg(test)]

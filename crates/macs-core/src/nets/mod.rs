@@ -108,4 +108,7 @@ pub use traj_train::{TrajTraining, train_step};
 pub use unet1d::{UNet1d, UNet1dConfig};
 pub use unet2d::{UNet2d, UNet2dConfig};
 pub use vae1d::{Posterior, Vae1d, Vae1dConfig};
-pub use weights::{half_precision_weights, load_weights, parse_config};
+pub use weights::{
+    MAX_DIFFUSION_STEPS, MAX_DIFFUSION_WIDTH, NetworkConfig, half_precision_weights, load_weights,
+    parse_config,
+};

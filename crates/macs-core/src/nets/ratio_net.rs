@@ -24,6 +24,7 @@ use burn::tensor::{Device, Tensor, TensorData};
 use super::activation::elu;
 use super::readback::floats;
 use super::seeded::SeededInit;
+use super::weights::{NetworkConfig, check_size};
 use super::weights::{load_weights, parse_config};
 use super::{NetError, RatioInput, assemble_ntt, ratio_input_width};
 
@@ -153,6 +154,15 @@ impl RatioNet {
             .map(f64::from)
             .collect();
         assemble_ntt(input.path_fix(), &ratios)
+    }
+}
+
+impl NetworkConfig for RatioNetConfig {
+    fn check(&self) -> Result<(), String> {
+        check_size("frames", self.frames, 10_000)?;
+        check_size("path_points", self.path_points, 10_000)?;
+        check_size("first_hidden", self.first_hidden, 8192)?;
+        check_size("second_hidden", self.second_hidden, 8192)
     }
 }
 

@@ -29,6 +29,7 @@ use serde::{Deserialize, Serialize};
 
 use super::activation::elu;
 use super::seeded::SeededInit;
+use super::weights::{NetworkConfig, check_size};
 use super::{ContactDataStats, KEYPOINT_CHANNELS, TRAJ_CHANNELS};
 use crate::action::ACTION_COUNT;
 
@@ -183,6 +184,13 @@ impl Recognizer {
             features,
             log10_mass,
         }
+    }
+}
+
+impl NetworkConfig for RecognizerConfig {
+    fn check(&self) -> Result<(), String> {
+        check_size("hidden_channels", self.hidden_channels, 4096)?;
+        check_size("feature_dim", self.feature_dim, 4096)
     }
 }
 

@@ -6,6 +6,9 @@ use burn::config::Config;
 use burn::module::Module;
 use burn::tensor::{Device, Tensor};
 
+use super::weights::{
+    MAX_DIFFUSION_STEPS, MAX_DIFFUSION_WIDTH, NetworkConfig, check_groups, check_size,
+};
 use super::{FramePadding, TRAJ_CHANNELS, TrajDataStats, UNet1d, UNet1dConfig};
 use crate::diffusion::{DiffusionError, NoiseSchedule, Prediction, without_mass};
 
@@ -109,6 +112,14 @@ impl TrajDiff {
             without_mass(condition) // [batch, 7]
         };
         self.unet.forward(x_t, t, condition) // [batch, 21, frames]
+    }
+}
+
+impl NetworkConfig for TrajDiffConfig {
+    fn check(&self) -> Result<(), String> {
+        check_size("base_channels", self.base_channels, MAX_DIFFUSION_WIDTH)?;
+        check_groups(self.base_channels, self.norm_groups)?;
+        check_size("diffusion_steps", self.diffusion_steps, MAX_DIFFUSION_STEPS)
     }
 }
 

@@ -18,15 +18,62 @@ use serde::de::DeserializeOwned;
 
 use super::NetError;
 
-/// Parses the `config.json` of the network `model`.
+/// A network config as read from a file: data, so checked before a network is built from it.
+///
+/// Building a network from a config asserts what Burn asserts (a GroupNorm's groups divide
+/// its channels, kernels are not empty) and allocates what the sizes say; a config file with
+/// a width of 10⁹ or 7 groups for 64 channels must be an error, not a panic or an
+/// out-of-memory abort (both found by the `weights` fuzz target).
+pub trait NetworkConfig: DeserializeOwned {
+    /// Why these sizes cannot build a network, if they cannot.
+    ///
+    /// # Errors
+    ///
+    /// The reason, in words.
+    fn check(&self) -> Result<(), String>;
+}
+
+/// The widest UNet base width a config may ask for: 4× the shipped HandDiff's (about 50 M
+/// parameters for its 1D UNet), so a config file cannot make loading allocate gigabytes.
+pub const MAX_DIFFUSION_WIDTH: usize = 512;
+
+/// The longest diffusion a config may ask for.
+pub const MAX_DIFFUSION_STEPS: usize = 10_000;
+
+/// `value` (named `what`) is between 1 and `max`: a size a network can be built with here.
+pub(crate) fn check_size(what: &str, value: usize, max: usize) -> Result<(), String> {
+    if (1..=max).contains(&value) {
+        Ok(())
+    } else {
+        Err(format!("{what} is {value}, outside 1..={max}"))
+    }
+}
+
+/// `groups` GroupNorm groups divide `channels`.
+pub(crate) fn check_groups(channels: usize, groups: usize) -> Result<(), String> {
+    if groups > 0 && channels.is_multiple_of(groups) {
+        Ok(())
+    } else {
+        Err(format!(
+            "{groups} norm groups do not divide {channels} channels"
+        ))
+    }
+}
+
+/// Parses and checks the `config.json` of the network `model`.
 ///
 /// # Errors
 ///
-/// [`NetError::Config`] when the JSON is malformed or lacks a field.
-pub fn parse_config<C: DeserializeOwned>(json: &[u8], model: &'static str) -> Result<C, NetError> {
-    serde_json::from_slice(json).map_err(|error| NetError::Config {
+/// [`NetError::Config`] when the JSON is malformed, lacks a field, or describes sizes no
+/// network can be built with ([`NetworkConfig::check`]).
+pub fn parse_config<C: NetworkConfig>(json: &[u8], model: &'static str) -> Result<C, NetError> {
+    let config: C = serde_json::from_slice(json).map_err(|error| NetError::Config {
         reason: format!("{model}: {error}"),
-    })
+    })?;
+    config.check().map_err(|reason| NetError::Config {
+        reason: format!("{model}: {reason}"),
+    })?;
+    Ok(config)
 }
 
 /// The `config.json` text of a network config, the inverse of [`parse_config`].

@@ -393,6 +393,7 @@ mod gltf_file {
         base: Option<&Path>,
     ) -> Result<(Vec<DVec3>, Vec<[u32; 3]>), LoadError> {
         check_glb_framing(bytes)?;
+        check_position_accessors(bytes)?;
         let gltf = Gltf::from_slice(bytes).map_err(|e| map_gltf_error(e, bytes.len()))?;
         let Gltf { document, blob } = gltf;
         // Compressed geometry would otherwise read as all-zero positions.
@@ -433,6 +434,34 @@ mod gltf_file {
             });
         }
         Ok((out.positions, out.triangles))
+    }
+
+    /// Checks that every primitive's POSITION accessor exists. The `gltf` crate's validation
+    /// indexes the accessor list with it unchecked and panics on a file whose primitive names
+    /// an accessor that is not there (found by the `gltf` fuzz target), so this runs first, on
+    /// the unvalidated document.
+    fn check_position_accessors(bytes: &[u8]) -> Result<(), LoadError> {
+        let Ok(unchecked) = Gltf::from_slice_without_validation(bytes) else {
+            return Ok(()); // the validating parse reports why
+        };
+        let root = unchecked.document.as_json();
+        let accessors = root.accessors.len();
+        let positions =
+            gltf::json::validation::Checked::Valid(gltf::json::mesh::Semantic::Positions);
+        for (m, mesh) in root.meshes.iter().enumerate() {
+            for (p, primitive) in mesh.primitives.iter().enumerate() {
+                if let Some(index) = primitive.attributes.get(&positions)
+                    && index.value() >= accessors
+                {
+                    return Err(parse_error(format!(
+                        "mesh {m} primitive {p}: POSITION is accessor {}, but the file has \
+                         {accessors} accessors",
+                        index.value()
+                    )));
+                }
+            }
+        }
+        Ok(())
     }
 
     /// Checks the GLB header and JSON chunk header against the byte count, which the `gltf`
