@@ -78,6 +78,10 @@ pub fn evaluate(
         }
         pool
     };
+    // Ground truth's pools, once for every variant: per mass, then all masses.
+    let truth_per_mass: Vec<AccelerationPool> =
+        masses.iter().map(|&m| truth_pool(Some(m))).collect();
+    let truth_all = truth_pool(None);
     let mut rows = Vec::new();
     for (variant, folder) in [
         ("Ours", "hand"),
@@ -101,12 +105,13 @@ pub fn evaluate(
         };
         let per_mass_m_s2 = masses
             .iter()
-            .map(|&m| Ok(pool_of(Some(m))?.hand_distance(&truth_pool(Some(m)))?))
+            .zip(&truth_per_mass)
+            .map(|(&m, truth)| Ok(pool_of(Some(m))?.hand_distance(truth)?))
             .collect::<anyhow::Result<Vec<f64>>>()?;
         rows.push(HandTermsRow {
             variant,
             per_mass_m_s2,
-            pooled_m_s2: pool_of(None)?.hand_distance(&truth_pool(None))?,
+            pooled_m_s2: pool_of(None)?.hand_distance(&truth_all)?,
         });
     }
     Ok(HandTerms {
