@@ -1,16 +1,18 @@
 //! One HandDiff training step (forward, backward, Adam) for each architecture at its default
 //! width (2D UNet C = 16, temporal 1D UNet C = 128) at the training batch size, 32 clips × 120
 //! frames, on Burn's flex CPU backend: the number that decides how many steps an hour buys.
+//! Trained as `macs train hand` does by default (x₀ prediction, edge frame padding, which only
+//! the temporal network uses). `bench/compare.sh` puts the temporal one beside PyTorch's.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use burn::optim::AdamConfig;
 use burn::tensor::Device;
 use criterion::{Criterion, criterion_group, criterion_main};
 use macs_core::data::Clip;
-use macs_core::diffusion::NoiseSource;
+use macs_core::diffusion::{NoiseSource, Prediction};
 use macs_core::nets::{
-    HandArchitecture, HandDataStats, HandDiffConfig, HandLossWeights, TrajDataStats, hand_batch,
-    hand_train_step,
+    FramePadding, HandArchitecture, HandDataStats, HandDiffConfig, HandLossWeights, TrajDataStats,
+    hand_batch, hand_train_step,
 };
 
 fn bench_train_step(c: &mut Criterion) {
@@ -26,7 +28,10 @@ fn bench_train_step(c: &mut Criterion) {
         ("conv2d_c16", HandArchitecture::CONV2D),
         ("temporal1d_c128", HandArchitecture::TEMPORAL1D),
     ] {
-        let config = HandDiffConfig::new(hand_stats, traj_stats).with_architecture(architecture);
+        let config = HandDiffConfig::new(hand_stats, traj_stats)
+            .with_architecture(architecture)
+            .with_prediction(Prediction::Sample)
+            .with_frame_padding(FramePadding::Edge);
         let schedule = config.schedule().unwrap();
         let mut model = Some(config.init(&device));
         let mut optimizer = AdamConfig::new().init();
