@@ -17,12 +17,12 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::eval_cascade::{load_pipeline, request_grid};
-use crate::eval_variety::baseline_generators;
+use crate::eval_variety::{Generators, baseline_generators};
 
 /// One row of Table 2.
 #[derive(Debug, Clone, Serialize)]
 pub struct PlausibilityRow {
-    /// "Ours", "Ours w/o L_touch", "Ours w/o L_col".
+    /// "Ours", "Ours w/o L_touch", "VAE", ...
     pub method: &'static str,
     /// Clips measured.
     pub clips: usize,
@@ -39,12 +39,14 @@ const PAPER_TABLE_2: [(&str, f64, f64, f64); 5] = [
     ("VAE-GAN", 96.03, 0.058, 2.03),
 ];
 
-/// The three fits of Table 2: the paper's weights, then each with one term switched off.
-fn fits() -> [(&'static str, FitConfig); 3] {
+/// The fits of Table 2: ours (the paper's), then pushed out of the object to within 0.1 mm
+/// (`FitConfig::pushed_out`), then ours with one term switched off.
+fn fits() -> [(&'static str, FitConfig); 4] {
     let full = FitConfig::default();
     let without = |weights: FitWeights| FitConfig { weights, ..full };
     [
         ("Ours", full),
+        ("Ours, pushed out", FitConfig::pushed_out()),
         (
             "Ours w/o L_touch",
             without(FitWeights {
@@ -90,14 +92,20 @@ pub fn evaluate(
         })
         .collect();
     for (method, kind) in [("VAE", "vae"), ("VAE-GAN", "vaegan")] {
-        let Some(generators) = baseline_generators(weights, kind, &device)? else {
+        // Table 2 measures fitted hands: a baseline needs its hand half here.
+        let Some(generators) =
+            baseline_generators(weights, kind, &device)?.filter(Generators::has_hands)
+        else {
             continue;
         };
         let generated = generators.generate(&conditions, pipeline.frames(), seed, &device)?;
+        let Some(keypoints) = generated.keypoints else {
+            continue;
+        };
         let motions = requests
             .par_iter()
             .zip(generated.tracks.into_par_iter())
-            .zip(generated.keypoints.into_par_iter())
+            .zip(keypoints.into_par_iter())
             .map(|((request, track), keypoints)| pipeline.complete(request, track, keypoints))
             .collect::<Result<Vec<Motion>, _>>()
             .with_context(|| format!("fitting the {method} motions"))?;
@@ -127,12 +135,17 @@ pub fn markdown(rows: &[PlausibilityRow]) -> String {
     text.push_str(
         "Whole cascade, pooled over every training mass and action; m_touch leaves out throws. \
          The paper's value follows each of ours in brackets. Our m_dist is the mean of each \
-         frame's deepest penetration, which is larger than the paper's for the same motion \
-         (see `macs_core::metrics::plausibility`).\n\n\
+         frame's deepest penetration (see `macs_core::metrics::plausibility`). The second \
+         row pushes each hand out of the object to within 0.1 mm after the paper's fit \
+         (`FitConfig::pushed_out`, off by default because it makes the fit several times \
+         slower).\n\n\
          | method | clips | m_col % ↑ | m_dist mm ↓ | m_touch % ↓ |\n|---|---|---|---|---|\n",
     );
     for row in rows {
         let paper = PAPER_TABLE_2.iter().find(|p| p.0 == row.method);
+        let paper_value = |value: fn(&(&str, f64, f64, f64)) -> f64| {
+            paper.map_or_else(|| "–".to_owned(), |p| value(p).to_string())
+        };
         let p = row.plausibility;
         let touch = p
             .m_touch_percent
@@ -143,10 +156,10 @@ pub fn markdown(rows: &[PlausibilityRow]) -> String {
             row.method,
             row.clips,
             p.m_col_percent,
-            paper.map_or(f64::NAN, |p| p.1),
+            paper_value(|p| p.1),
             p.m_dist_mm,
-            paper.map_or(f64::NAN, |p| p.2),
-            paper.map_or(f64::NAN, |p| p.3),
+            paper_value(|p| p.2),
+            paper_value(|p| p.3),
         );
     }
     text

@@ -14,7 +14,7 @@ use macs::core::action::Action;
 use macs::core::burn::tensor::{Device, Tensor, TensorData};
 use macs::core::data::Clip;
 use macs::core::diffusion::Sampler;
-use macs::core::metrics::{DiversityOptions, Variety, heavier_choice_percent, variety};
+use macs::core::metrics::{DiversityOptions, Spread, Variety, heavier_choice_percent, variety};
 use macs::core::nets::{
     BaselineGenerator, FrameKeypoints, HandGenerator, KEYPOINT_CHANNELS, MotionRequest,
     Recognition, Recognizer, RecognizerConfig, RecognizerInput, TrajGenerator, action_accuracy,
@@ -37,12 +37,13 @@ pub struct VarietyRow {
     pub source: &'static str,
     /// How many motions were measured.
     pub motions: usize,
-    /// Hand synthesis: diversity and multimodality of the hand recogniser's features.
-    pub hands: Variety,
+    /// Hand synthesis: diversity and multimodality of the hand recogniser's features; `None`
+    /// for a baseline whose hand half was not trained.
+    pub hands: Option<Variety>,
     /// Trajectory synthesis: the same with the trajectory recogniser.
     pub trajectory: Variety,
     /// Share of the motions whose action the hand recogniser names right, %.
-    pub hand_action_accuracy_percent: f64,
+    pub hand_action_accuracy_percent: Option<f64>,
     /// The same for the trajectory recogniser, %.
     pub trajectory_action_accuracy_percent: f64,
 }
@@ -69,20 +70,27 @@ pub struct VarietyReport {
     pub options: DiversityOptions,
 }
 
-/// A generated set of motions: requests, object tracks and world keypoints.
+/// A generated set of motions: requests, object tracks and world keypoints (`None` from a
+/// baseline without its hand half).
 pub struct Generated {
     pub requests: Vec<MotionRequest>,
     pub tracks: Vec<Vec<RigidTransform>>,
-    pub keypoints: Vec<Vec<FrameKeypoints>>,
+    pub keypoints: Option<Vec<Vec<FrameKeypoints>>>,
 }
 
-/// The trajectory and hand generators of one row.
+/// The trajectory and hand generators of one row. A baseline may have only its trajectory
+/// half: the two train separately and the hand half takes hours on this machine.
 pub enum Generators {
     Diffusion(Box<TrajGenerator>, Box<HandGenerator>, Sampler),
-    Baseline(Box<BaselineGenerator>, Box<BaselineGenerator>),
+    Baseline(Box<BaselineGenerator>, Option<Box<BaselineGenerator>>),
 }
 
 impl Generators {
+    /// Whether these generators make hands as well as object tracks.
+    pub fn has_hands(&self) -> bool {
+        !matches!(self, Generators::Baseline(_, None))
+    }
+
     /// Object tracks and both hands' keypoints for `requests`, drawn from `seed`.
     pub fn generate(
         &self,
@@ -101,9 +109,12 @@ impl Generators {
         let hand_seed = seed ^ 0x4a4d;
         let keypoints = match self {
             Generators::Diffusion(_, hands, sampler) => {
-                hands.sample(&views, requests, hand_seed, sampler, device)?
+                Some(hands.sample(&views, requests, hand_seed, sampler, device)?)
             }
-            Generators::Baseline(_, hands) => hands.hands(&views, requests, hand_seed, device)?,
+            Generators::Baseline(_, Some(hands)) => {
+                Some(hands.hands(&views, requests, hand_seed, device)?)
+            }
+            Generators::Baseline(_, None) => None,
         };
         Ok(Generated {
             requests: requests.to_vec(),
@@ -167,14 +178,23 @@ fn recognise_generated(
     let views: Vec<&[RigidTransform]> = generated.tracks.iter().map(Vec::as_slice).collect();
     let trajectory = trajectory_from_poses(&views, radius_m, &config.stats.trajectory, device)?;
     let frames = trajectory.dims()[2];
-    let mut values = Vec::with_capacity(views.len() * KEYPOINT_CHANNELS * frames);
-    for (track, keypoints) in generated.tracks.iter().zip(&generated.keypoints) {
-        let relative = object_relative(track, keypoints); // [frame, 42, xyz]
-        for channel in 0..KEYPOINT_CHANNELS {
-            values.extend((0..frames).map(|f| relative[[f, channel / 3, channel % 3]]));
-        }
-    }
     let shape = [views.len(), KEYPOINT_CHANNELS, frames];
+    let mut values = Vec::with_capacity(shape.iter().product());
+    match &generated.keypoints {
+        Some(all) => {
+            for (track, keypoints) in generated.tracks.iter().zip(all) {
+                let relative = object_relative(track, keypoints); // [frame, 42, xyz]
+                for channel in 0..KEYPOINT_CHANNELS {
+                    values.extend((0..frames).map(|f| relative[[f, channel / 3, channel % 3]]));
+                }
+            }
+        }
+        // The trajectory recogniser does not look at the keypoints it is handed.
+        None if config.input == RecognizerInput::Trajectory => {
+            values.resize(shape.iter().product(), 0.0);
+        }
+        None => bail!("the {:?} recogniser needs hands", config.input),
+    }
     let metres: Tensor<3> = Tensor::from_data(TensorData::new(values, shape), device);
     let keypoints = config.stats.normalise_keypoints(metres);
     Ok(model.forward(keypoints, trajectory))
@@ -224,7 +244,7 @@ pub fn evaluate(
         let (trajectory, _) = recognise_clips(&judges.trajectory, &truth_refs, &device)?;
         rows.push(row(
             "GT",
-            (hands, trajectory),
+            (Some(hands), trajectory),
             &truth_actions,
             labels,
             &settings.options,
@@ -243,7 +263,11 @@ pub fn evaluate(
         let generated = generators
             .generate(&requests, frames, settings.seed, &device)
             .with_context(|| format!("generating the {name} motions"))?;
-        let hands = recognise_generated(&judges.hands, &generated, radius_m, &device)?;
+        let hands = generated
+            .keypoints
+            .is_some()
+            .then(|| recognise_generated(&judges.hands, &generated, radius_m, &device))
+            .transpose()?;
         let trajectory = recognise_generated(&judges.trajectory, &generated, radius_m, &device)?;
         let labels = label_tensor(&generated.requests, &device)?;
         rows.push(row(
@@ -264,19 +288,25 @@ pub fn evaluate(
 
 fn row(
     source: &'static str,
-    (hands, trajectory): (Recognition, Recognition),
+    (hands, trajectory): (Option<Recognition>, Recognition),
     actions: &[Action],
     labels: Tensor<2>,
     options: &DiversityOptions,
 ) -> anyhow::Result<VarietyRow> {
-    let hand_accuracy = action_accuracy(hands.action_logits, labels.clone())?;
+    let (hands, hand_accuracy) = match hands {
+        Some(hands) => (
+            Some(variety(&feature_rows(hands.features)?, actions, options)?),
+            Some(100.0 * action_accuracy(hands.action_logits, labels.clone())?),
+        ),
+        None => (None, None),
+    };
     let trajectory_accuracy = action_accuracy(trajectory.action_logits, labels)?;
     Ok(VarietyRow {
         source,
         motions: actions.len(),
-        hands: variety(&feature_rows(hands.features)?, actions, options)?,
+        hands,
         trajectory: variety(&feature_rows(trajectory.features)?, actions, options)?,
-        hand_action_accuracy_percent: 100.0 * hand_accuracy,
+        hand_action_accuracy_percent: hand_accuracy,
         trajectory_action_accuracy_percent: 100.0 * trajectory_accuracy,
     })
 }
@@ -314,8 +344,13 @@ pub fn baseline_generators(
             .transpose()
     };
     Ok(match (load("traj")?, load("hand")?) {
-        (Some(traj), Some(hands)) => Some(Generators::Baseline(Box::new(traj), Box::new(hands))),
-        _ => None,
+        (Some(traj), hands) => Some(Generators::Baseline(Box::new(traj), hands.map(Box::new))),
+        (None, Some(_)) => bail!(
+            "{} has {kind}_hand but no {kind}_traj: the hand half needs the trajectories of its own \
+             baseline",
+            dir.display()
+        ),
+        (None, None) => None,
     })
 }
 
@@ -408,37 +443,46 @@ pub fn markdown(report: &VarietyReport) -> String {
     let gt = report.rows.first();
     for r in &report.rows {
         let paper = PAPER_TABLE_1.iter().find(|(name, _)| *name == r.source);
-        let cell = |v: &macs::core::metrics::Spread, truth: Option<f64>, paper: Option<f64>| {
+        let cell = |v: Option<&Spread>, truth: Option<f64>, paper: Option<f64>| {
+            let Some(v) = v else {
+                return "– (not trained)".to_owned();
+            };
             let ratio = truth.map_or(String::new(), |t| {
                 format!(" ({:.0} % of GT)", 100.0 * v.mean / t)
             });
             let paper = paper.map_or(String::new(), |p| format!(" [{p}]"));
             format!("{:.3} ± {:.3}{ratio}{paper}", v.mean, v.confidence_95)
         };
-        let t = |f: fn(&VarietyRow) -> f64| gt.filter(|g| g.source != r.source).map(f);
+        let t = |f: fn(&VarietyRow) -> Option<f64>| gt.filter(|g| g.source != r.source).and_then(f);
         let p = |i: usize, j: usize| paper.map(|(_, v)| if j == 0 { v[i].0 } else { v[i].1 });
+        let hand_accuracy = r
+            .hand_action_accuracy_percent
+            .map_or_else(|| "–".to_owned(), |a| format!("{a:.0} %"));
         let _ = writeln!(
             text,
-            "| {} | {} | {} | {} | {} | {} | {:.0} % / {:.0} % |",
+            "| {} | {} | {} | {} | {} | {} | {hand_accuracy} / {:.0} % |",
             r.source,
             r.motions,
-            cell(&r.hands.diversity, t(|g| g.hands.diversity.mean), p(0, 0)),
             cell(
-                &r.hands.multimodality,
-                t(|g| g.hands.multimodality.mean),
+                r.hands.as_ref().map(|h| &h.diversity),
+                t(|g| g.hands.as_ref().map(|h| h.diversity.mean)),
+                p(0, 0)
+            ),
+            cell(
+                r.hands.as_ref().map(|h| &h.multimodality),
+                t(|g| g.hands.as_ref().map(|h| h.multimodality.mean)),
                 p(0, 1)
             ),
             cell(
-                &r.trajectory.diversity,
-                t(|g| g.trajectory.diversity.mean),
+                Some(&r.trajectory.diversity),
+                t(|g| Some(g.trajectory.diversity.mean)),
                 p(1, 0)
             ),
             cell(
-                &r.trajectory.multimodality,
-                t(|g| g.trajectory.multimodality.mean),
+                Some(&r.trajectory.multimodality),
+                t(|g| Some(g.trajectory.multimodality.mean)),
                 p(1, 1)
             ),
-            r.hand_action_accuracy_percent,
             r.trajectory_action_accuracy_percent,
         );
     }
@@ -460,10 +504,96 @@ pub fn markdown(report: &VarietyReport) -> String {
 mod tests {
     use macs::core::glam::DVec3;
     use macs::core::hand::KEYPOINT_COUNT;
-    use macs::core::nets::ContactDataStats;
+    use macs::core::nets::{
+        BaselineConfig, BaselineKind, BaselineTarget, ContactDataStats, HandDataStats,
+        TrajDataStats, half_precision_weights,
+    };
     use macs::core::rotation::Rotation6d;
 
     use super::*;
+
+    /// Writes an untrained baseline half into `dir/<kind>_<traj|hand>` as `macs train` would.
+    fn write_baseline(dir: &Path, kind: BaselineKind, target: BaselineTarget, device: &Device) {
+        let config = BaselineConfig::new(
+            kind,
+            target,
+            TrajDataStats::IDENTITY,
+            HandDataStats::IDENTITY,
+        )
+        .with_base_channels(8);
+        let half = match target {
+            BaselineTarget::Trajectory => "traj",
+            BaselineTarget::Hands => "hand",
+        };
+        let folder = dir.join(format!("{}_{half}", kind.name()));
+        std::fs::create_dir(&folder).unwrap();
+        let weights = half_precision_weights(config.init(device), "baseline").unwrap();
+        std::fs::write(
+            folder.join("config.json"),
+            serde_json::to_vec(&config).unwrap(),
+        )
+        .unwrap();
+        std::fs::write(folder.join("weights.bpk"), weights).unwrap();
+    }
+
+    /// A baseline whose hand half is not trained yet still has trajectories to measure; a
+    /// hand half without its trajectories is an error.
+    #[test]
+    fn a_baseline_without_its_hand_half_still_gives_trajectories() {
+        let device = Device::flex();
+        let dir = tempfile::tempdir().unwrap();
+        write_baseline(
+            dir.path(),
+            BaselineKind::Vae,
+            BaselineTarget::Trajectory,
+            &device,
+        );
+        let generators = baseline_generators(dir.path(), "vae", &device)
+            .unwrap()
+            .unwrap();
+        assert!(!generators.has_hands());
+        let requests = [MotionRequest {
+            mass_kg: 1.0,
+            action: Some(Action::Lift),
+        }];
+        let generated = generators.generate(&requests, 16, 3, &device).unwrap();
+        assert_eq!(generated.tracks.len(), 1);
+        assert_eq!(generated.tracks[0].len(), 16);
+        assert!(generated.keypoints.is_none());
+        let judge = |input| {
+            let config = RecognizerConfig::new(input, ContactDataStats::IDENTITY)
+                .with_hidden_channels(8)
+                .with_feature_dim(5);
+            (config.clone(), config.init(&device))
+        };
+        let seen = recognise_generated(
+            &judge(RecognizerInput::Trajectory),
+            &generated,
+            0.1,
+            &device,
+        )
+        .unwrap();
+        assert_eq!(seen.features.dims(), [1, 5]);
+        assert!(
+            recognise_generated(&judge(RecognizerInput::Hands), &generated, 0.1, &device).is_err()
+        );
+
+        write_baseline(
+            dir.path(),
+            BaselineKind::VaeGan,
+            BaselineTarget::Hands,
+            &device,
+        );
+        let error = baseline_generators(dir.path(), "vaegan", &device)
+            .err()
+            .unwrap();
+        assert!(format!("{error}").contains("no vaegan_traj"), "{error}");
+        assert!(
+            baseline_generators(dir.path(), "other", &device)
+                .unwrap()
+                .is_none()
+        );
+    }
 
     /// A clip seen as generated motion (poses and world keypoints) must give the recognisers
     /// the same numbers as the clip itself: the two paths of Table 1 measure one thing.
@@ -500,7 +630,7 @@ mod tests {
                 action: Some(clip.action()),
             }],
             tracks,
-            keypoints,
+            keypoints: Some(keypoints),
         };
         let stats = ContactDataStats::from_clips([&clip]).unwrap();
         for input in RecognizerInput::ALL {

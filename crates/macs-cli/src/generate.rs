@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
 use indicatif::{ProgressBar, ProgressStyle};
+use macs::core::export::check_writable;
 use macs::export::{MotionRecord, write_glb};
 use macs::{Motion, ObjectShape, Pipeline, Request, SamplerChoice, StageTimings, read_drawn_path};
 use rayon::prelude::*;
@@ -73,6 +74,9 @@ pub fn run(args: &GenerateArgs) -> anyhow::Result<()> {
                 args.out.display()
             );
         }
+    }
+    if let Some((_, first)) = jobs.first() {
+        check_writable(first)?;
     }
     let existing = jobs.iter().filter(|(_, p)| p.exists()).count();
     let jobs: Vec<(usize, PathBuf)> = if args.skip_existing {

@@ -81,6 +81,21 @@ fn bad_inputs_exit_non_zero_with_a_message_and_leave_no_file() {
         keep.sort_unstable();
         only(dir.path(), &keep);
     }
+    // A directory the system will not let even root write into (sysfs) is refused before the
+    // synthesis, with the system's reason.
+    if Path::new("/sys").is_dir() {
+        for out in ["/sys/macs-clip.json", "/sys/macs-batch"] {
+            let mut args = vec!["generate", "--mass", "2", "--action", "hold", "--out", out];
+            if out.ends_with("batch") {
+                args.extend(["--count", "2", "--format", "json"]);
+            }
+            let (ok, _, stderr) = macs(dir.path(), &args);
+            // Creating a file there is "permission denied", a directory "not permitted".
+            let refused = stderr.contains("ermission denied") || stderr.contains("not permitted");
+            assert!(!ok && refused && stderr.contains(out), "{out}: {stderr}");
+            assert!(!Path::new(out).exists());
+        }
+    }
     let (ok, _, stderr) = macs(
         dir.path(),
         &[

@@ -60,9 +60,17 @@ pub struct FitConfig {
     /// Standard deviation (frames) of the Gaussian temporal smoothing of vertices after the
     /// fit; the paper uses 3 for objects other than the training spheres. `None` = off.
     pub smoothing_sigma_frames: Option<f64>,
+    /// Deepest penetration (mm) a hand may keep after the fit of Eq. 15. A squared penalty
+    /// leaves a vertex where the keypoints' pull balances it, often millimetres deep; a hand
+    /// deeper than this is solved again from its solution with λ_col ten times larger, up to
+    /// three times, and the shallower result kept. `None` (the default): the paper's fit
+    /// alone. Off by default because it costs: on generated keypoints most frames penetrate a
+    /// little, and each round is another full solve (docs/fitting.md has the figures).
+    pub penetration_tolerance_mm: Option<f64>,
 }
 
 impl Default for FitConfig {
+    /// The fit as the paper describes it: Eq. 15 with its weights.
     fn default() -> Self {
         Self {
             weights: FitWeights::default(),
@@ -72,6 +80,18 @@ impl Default for FitConfig {
             relative_tolerance: 1e-4,
             initial_damping: 1e-3,
             smoothing_sigma_frames: None,
+            penetration_tolerance_mm: None,
+        }
+    }
+}
+
+impl FitConfig {
+    /// The paper's fit, then pushed out of the object to within 0.1 mm
+    /// ([`FitConfig::penetration_tolerance_mm`]).
+    pub fn pushed_out() -> Self {
+        Self {
+            penetration_tolerance_mm: Some(0.1),
+            ..Self::default()
         }
     }
 }

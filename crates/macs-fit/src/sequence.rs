@@ -138,9 +138,49 @@ fn fit_hand(
                 }
             }
         };
-        results.push(result);
+        results.push(push_out(&problem, result));
     }
     results
+}
+
+/// Re-solves the frame with ever stiffer collision while it stays deeper in the object than
+/// [`FitConfig::penetration_tolerance_mm`]; each round starts from the best solution so far and
+/// is kept only when it is shallower. The diagnostics' cost is then that of the stiffer problem.
+fn push_out(
+    problem: &FrameProblem,
+    fitted: (HandParams, FrameDiagnostics),
+) -> (HandParams, FrameDiagnostics) {
+    let config = problem.config;
+    let Some(tolerance_mm) = config.penetration_tolerance_mm else {
+        return fitted;
+    };
+    if problem.object.is_none() || config.weights.collision <= 0.0 {
+        return fitted;
+    }
+    let mut best = fitted;
+    let mut stiffer = *config;
+    for _ in 0..3 {
+        if best.1.max_penetration_mm <= tolerance_mm {
+            break;
+        }
+        stiffer.weights.collision *= 10.0;
+        let round = FrameProblem {
+            config: &stiffer,
+            ..*problem
+        };
+        let (params, diagnostics) = round.solve(best.0, config.max_iterations);
+        if diagnostics.max_penetration_mm >= best.1.max_penetration_mm {
+            break;
+        }
+        best = (
+            params,
+            FrameDiagnostics {
+                iterations: best.1.iterations + diagnostics.iterations,
+                ..diagnostics
+            },
+        );
+    }
+    best
 }
 
 /// `params` moved by the rigid motion that takes the palm keypoints of `from` onto those of `to`.

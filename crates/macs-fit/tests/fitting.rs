@@ -216,7 +216,7 @@ fn contact_and_penetration(scene: &PalmOnSphere, fitted: &FittedFrame) -> (Vec<f
 }
 
 #[test]
-#[ignore = "issue 3 is open: converged fits leave 7 of 43 requested contacts 2-3.9 mm off (target 2 mm), penetration 2.15 mm"]
+#[ignore = "issue 3 is open: the paper's fit leaves 7 of 43 requested contacts 2-3.9 mm off (target 2 mm) at 2.15 mm penetration; pushed out, 0.08 mm penetration but 17 contacts 2-5.8 mm off"]
 fn requested_contacts_end_on_the_sphere_without_penetration() {
     // L_data and L_touch pull against each other: with the paper's weights (1 : 0.7) a contact
     // patch whose keypoints hold it g mm off ends about g·n_k/(n_k + 0.7·n_c) off (n_k keypoints,
@@ -277,6 +277,16 @@ fn ablations_move_the_metrics_the_way_the_paper_reports() {
         mean(full_contact) * 1e3
     );
 
+    // The push-out moves some contacts off again, but L_touch still brings them closer.
+    let pushed = scene.fit(&FitConfig::pushed_out());
+    let pushed_no_touch = scene.fit(&FitConfig {
+        weights: without(0.0, 0.8).weights,
+        ..FitConfig::pushed_out()
+    });
+    let (pushed_contact, _) = contact_and_penetration(&scene, &pushed[0]);
+    let (pushed_ablated, _) = contact_and_penetration(&scene, &pushed_no_touch[0]);
+    assert!(mean(pushed_ablated) > 1.3 * mean(pushed_contact));
+
     // Without L_col a hand whose keypoints sink into the ball stays sunk in.
     let scene = build_palm_on_sphere(-0.004);
     let full = scene.fit(&FitConfig::default());
@@ -290,6 +300,29 @@ fn ablations_move_the_metrics_the_way_the_paper_reports() {
         "without L_col the hand should stay sunk in: {ablated_depth}"
     );
     assert!(col_depth < 0.5 * ablated_depth && full_depth < 0.5 * ablated_depth);
+}
+
+#[test]
+fn pushing_out_leaves_a_sunk_hand_within_its_tolerance() {
+    let scene = build_palm_on_sphere(-0.006);
+    let paper = scene.fit(&FitConfig::default());
+    let pushed = scene.fit(&FitConfig::pushed_out());
+    let (_, paper_depth) = contact_and_penetration(&scene, &paper[0]);
+    let (_, depth) = contact_and_penetration(&scene, &pushed[0]);
+    let diagnostics = pushed[0].diagnostics[1];
+    eprintln!(
+        "paper fit {:.3} mm deep, pushed out {:.3} mm; {diagnostics:?}",
+        paper_depth * 1e3,
+        depth * 1e3
+    );
+    // The premise: the squared penalty alone leaves this hand sunk in.
+    assert!(paper_depth > 0.001, "paper fit {paper_depth} m deep");
+    let tolerance_mm = FitConfig::pushed_out().penetration_tolerance_mm.unwrap();
+    assert!(depth * 1e3 <= tolerance_mm + 1e-6, "{depth} m deep");
+    assert!((diagnostics.max_penetration_mm - depth * 1e3).abs() < 1e-6);
+    // Still the hand the keypoints asked for, a few millimetres away.
+    assert!(diagnostics.keypoint_error_mm < 10.0, "{diagnostics:?}");
+    assert!(diagnostics.iterations > paper[0].diagnostics[1].iterations);
 }
 
 #[test]

@@ -40,15 +40,49 @@ static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
 /// one file system and is atomic), is synced, and is renamed over `path`. On any error the
 /// temporary file is removed. With `overwrite == false` an existing `path` is an error.
 pub fn write_atomic(path: &Path, bytes: &[u8], overwrite: bool) -> Result<(), WriteError> {
-    let io_error = |source| WriteError::Io {
-        path: path.to_path_buf(),
-        source,
-    };
     if !overwrite && path.exists() {
         return Err(WriteError::AlreadyExists {
             path: path.to_path_buf(),
         });
     }
+    let temp = temporary_beside(path)?;
+    let result = (|| {
+        let mut file = fs::File::create(&temp)?;
+        file.write_all(bytes)?;
+        file.sync_all()?;
+        fs::rename(&temp, path)
+    })();
+    if let Err(source) = result {
+        // Best effort: the temporary file may not even exist.
+        let _ = fs::remove_file(&temp);
+        return Err(WriteError::Io {
+            path: path.to_path_buf(),
+            source,
+        });
+    }
+    Ok(())
+}
+
+/// Checks that [`write_atomic`] could create `path`, by creating and removing the temporary
+/// file it would use.
+///
+/// Batch jobs call this before minutes of work, so a directory the operating system will not
+/// let us write into (permissions, a read-only file system) fails at once and not after the
+/// synthesis. Nothing is left behind.
+pub fn check_writable(path: &Path) -> Result<(), WriteError> {
+    let temp = temporary_beside(path)?;
+    fs::File::create(&temp)
+        .and_then(|_| fs::remove_file(&temp))
+        .map_err(|source| WriteError::Io {
+            path: path.to_path_buf(),
+            source,
+        })
+}
+
+/// A hidden, unique file name in `path`'s directory, which must exist.
+///
+/// Beside the target, so that the final rename stays on one file system and is atomic.
+fn temporary_beside(path: &Path) -> Result<PathBuf, WriteError> {
     let directory = match path.parent() {
         Some(d) if d.as_os_str().is_empty() => Path::new("."),
         Some(d) => d,
@@ -63,23 +97,11 @@ pub fn write_atomic(path: &Path, bytes: &[u8], overwrite: bool) -> Result<(), Wr
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "output".into());
-    let temp = directory.join(format!(
+    Ok(directory.join(format!(
         ".{name}.{}-{}.tmp",
         std::process::id(),
         TEMP_COUNTER.fetch_add(1, Ordering::Relaxed)
-    ));
-    let result = (|| {
-        let mut file = fs::File::create(&temp)?;
-        file.write_all(bytes)?;
-        file.sync_all()?;
-        fs::rename(&temp, path)
-    })();
-    if let Err(source) = result {
-        // Best effort: the temporary file may not even exist.
-        let _ = fs::remove_file(&temp);
-        return Err(io_error(source));
-    }
-    Ok(())
+    )))
 }
 
 #[cfg(test)]
@@ -112,5 +134,25 @@ mod tests {
             Err(WriteError::MissingDirectory { .. })
         ));
         assert_eq!(fs::read_dir(dir.path()).unwrap().count(), 0);
+        assert!(matches!(
+            check_writable(&path),
+            Err(WriteError::MissingDirectory { .. })
+        ));
+    }
+
+    #[test]
+    fn the_writability_check_leaves_nothing_and_fails_where_the_system_refuses() {
+        let dir = tempfile::tempdir().unwrap();
+        check_writable(&dir.path().join("out.txt")).unwrap();
+        assert_eq!(fs::read_dir(dir.path()).unwrap().count(), 0);
+        // sysfs refuses new files even to root, so this holds in CI, which runs as root.
+        let sys = Path::new("/sys/macs-out.txt");
+        if Path::new("/sys").is_dir() {
+            assert!(matches!(check_writable(sys), Err(WriteError::Io { .. })));
+            assert!(matches!(
+                write_atomic(sys, b"x", false),
+                Err(WriteError::Io { .. })
+            ));
+        }
     }
 }

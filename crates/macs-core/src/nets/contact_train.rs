@@ -180,5 +180,5 @@ mod tests {
     }
 
     /// Enough for a > 10× fall with margin.
-    const STEPS: usize = 300;
+    const STEPS: usize = 450;
 }
