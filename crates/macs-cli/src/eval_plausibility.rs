@@ -39,7 +39,7 @@ const PAPER_TABLE_2: [(&str, f64, f64, f64); 5] = [
     ("VAE-GAN", 96.03, 0.058, 2.03),
 ];
 
-/// The fits of Table 2: ours (the paper's), then pushed out of the object to within 0.1 mm
+/// The fits of Table 2: ours (the paper's), then pushed out of the object to within 0.05 mm
 /// (`FitConfig::pushed_out`), then ours with one term switched off.
 fn fits() -> [(&'static str, FitConfig); 4] {
     let full = FitConfig::default();
@@ -136,7 +136,7 @@ pub fn markdown(rows: &[PlausibilityRow]) -> String {
         "Whole cascade, pooled over every training mass and action; m_touch leaves out throws. \
          The paper's value follows each of ours in brackets. Our m_dist is the mean of each \
          frame's deepest penetration (see `macs_core::metrics::plausibility`). The second \
-         row pushes each hand out of the object to within 0.1 mm after the paper's fit \
+         row pushes each hand out of the object to within 0.05 mm after the paper's fit \
          (`FitConfig::pushed_out`, off by default because it makes the fit about 12 times \
          slower).\n\n\
          | method | clips | m_col % ↑ | m_dist mm ↓ | m_touch % ↓ |\n|---|---|---|---|---|\n",

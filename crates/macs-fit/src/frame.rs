@@ -182,15 +182,21 @@ impl FrameProblem<'_> {
                     );
                 }
             }
-            // L_col (Eq. 18): every vertex inside the object back to the surface. A vertex
-            // outside the object's box or its bounding sphere (in its frame) cannot be inside,
-            // which spares most queries, and above all the slow ones far from the surface.
+            // L_col (Eq. 18): every vertex inside the object back to the surface, or with a
+            // collision margin to the surface moved that far out ([`FitConfig::
+            // collision_margin_mm`]). A vertex farther than the margin outside the object's box
+            // or its bounding sphere (in its frame) cannot be affected, which spares most
+            // queries, and above all the slow ones far from the surface.
+            let margin_m = 1e-3 * self.config.collision_margin_mm;
             let bounds = placed.object.bounds_m();
-            let (centre, reach) = (placed.object.centroid_m(), placed.object.size_m());
+            let (centre, reach) = (
+                placed.object.centroid_m(),
+                placed.object.size_m() + margin_m,
+            );
             for v in 0..self.model.vertex_count() {
                 let x = posed.vertex(v);
                 let local = placed.pose.inverse_transform_point(x);
-                if bounds.distance_squared_to(local) > 0.0
+                if bounds.distance_squared_to(local) > margin_m * margin_m
                     || local.distance_squared(centre) > reach * reach
                 {
                     continue;
@@ -198,14 +204,14 @@ impl FrameProblem<'_> {
                 let hit = surface.project_local_point(local).transformed(&placed.pose);
                 if hit.is_inside {
                     max_penetration_m = max_penetration_m.max(hit.distance);
-                    if weights.collision > 0.0 {
-                        let jacobian = posed.vertex_jacobian(v);
-                        equations.add_point(
-                            weights.collision * MM2_PER_M2,
-                            x - hit.point,
-                            &jacobian,
-                        );
-                    }
+                }
+                if (hit.is_inside || hit.distance < margin_m) && weights.collision > 0.0 {
+                    let jacobian = posed.vertex_jacobian(v);
+                    equations.add_point(
+                        weights.collision * MM2_PER_M2,
+                        x - (hit.point + margin_m * hit.normal),
+                        &jacobian,
+                    );
                 }
             }
         }

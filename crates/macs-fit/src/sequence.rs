@@ -5,7 +5,7 @@ use macs_core::hand::{HandModel, HandParams, KEYPOINT_COUNT};
 use macs_core::object::Object;
 use macs_core::rotation::RigidTransform;
 
-use crate::config::FitConfig;
+use crate::config::{FitConfig, PUSH_OUT_MARGIN_MM};
 use crate::error::FitError;
 use crate::frame::{FrameDiagnostics, FrameProblem, PALM_KEYPOINTS, PlacedObject, initial_params};
 use crate::smoothing::smooth_sequence;
@@ -158,7 +158,10 @@ fn push_out(
         return fitted;
     }
     let mut best = fitted;
-    let mut stiffer = *config;
+    let mut stiffer = FitConfig {
+        collision_margin_mm: PUSH_OUT_MARGIN_MM,
+        ..*config
+    };
     for _ in 0..3 {
         if best.1.max_penetration_mm <= tolerance_mm {
             break;

@@ -216,7 +216,7 @@ fn contact_and_penetration(scene: &PalmOnSphere, fitted: &FittedFrame) -> (Vec<f
 }
 
 #[test]
-#[ignore = "issue 3 is open: the paper's fit leaves 7 of 43 requested contacts 2-3.9 mm off (target 2 mm) at 2.15 mm penetration; pushed out, 0.08 mm penetration but 17 contacts 2-5.8 mm off"]
+#[ignore = "issue 3 is open: the paper's fit leaves 7 of 43 requested contacts 2-3.9 mm off (target 2 mm) at 2.15 mm penetration; pushed out, no penetration but 27 contacts 2-7.1 mm off"]
 fn requested_contacts_end_on_the_sphere_without_penetration() {
     // L_data and L_touch pull against each other: with the paper's weights (1 : 0.7) a contact
     // patch whose keypoints hold it g mm off ends about g·n_k/(n_k + 0.7·n_c) off (n_k keypoints,
@@ -319,6 +319,9 @@ fn pushing_out_leaves_a_sunk_hand_within_its_tolerance() {
     assert!(paper_depth > 0.001, "paper fit {paper_depth} m deep");
     let tolerance_mm = FitConfig::pushed_out().penetration_tolerance_mm.unwrap();
     assert!(depth * 1e3 <= tolerance_mm + 1e-6, "{depth} m deep");
+    // Aiming the rounds at a surface moved out by the collision margin puts the penalty's
+    // balance outside the ball, not just shallower inside it (0.084 mm deep without the margin).
+    assert!(depth * 1e3 < 0.01, "{depth} m deep despite the margin");
     assert!((diagnostics.max_penetration_mm - depth * 1e3).abs() < 1e-6);
     // Still the hand the keypoints asked for, a few millimetres away.
     assert!(diagnostics.keypoint_error_mm < 10.0, "{diagnostics:?}");

@@ -17,6 +17,7 @@ use burn::tensor::{Device, Tensor};
 use serde::{Deserialize, Serialize};
 
 use super::activation::elu;
+use super::conv_matmul::conv1d;
 use super::seeded::SeededInit;
 use super::weights::{
     MAX_DIFFUSION_STEPS, MAX_DIFFUSION_WIDTH, NetworkConfig, check_groups, check_size,
@@ -166,9 +167,9 @@ impl Discriminator {
         let mut parts = vec![x];
         parts.extend(side);
         parts.push(condition);
-        let h = elu(self.first.forward(Tensor::cat(parts, 1))); // [batch, H, frames/2]
-        let h = elu(self.second.forward(h)); // [batch, 2H, frames/4]
-        let h = elu(self.third.forward(h)); // [batch, 2H, frames/8]
+        let h = elu(conv1d(&self.first, Tensor::cat(parts, 1))); // [batch, H, frames/2]
+        let h = elu(conv1d(&self.second, h)); // [batch, 2H, frames/4]
+        let h = elu(conv1d(&self.third, h)); // [batch, 2H, frames/8]
         let channels = h.dims()[1];
         let pooled = h.mean_dim(2).reshape([batch, channels]); // [batch, 2H]
         let h = elu(self.hidden.forward(pooled)); // [batch, H]

@@ -28,6 +28,7 @@ use burn::tensor::activation::sigmoid;
 use burn::tensor::{Device, Tensor};
 
 use super::activation::elu;
+use super::conv_matmul::conv1d;
 use super::readback::floats;
 use super::seeded::SeededInit;
 use super::weights::{NetworkConfig, check_size};
@@ -125,8 +126,8 @@ impl ConNet {
         let frames = keypoints.dims()[2];
         let condition = condition.unsqueeze_dim::<3>(2).repeat_dim(2, frames); // [batch, 7, frames]
         let x = Tensor::cat(vec![keypoints, trajectory, condition], 1); // [batch, 154, frames]
-        let h = elu(self.input.forward(x)); // [batch, H, frames]
-        let h = elu(self.hidden.forward(h)); // [batch, H, frames]
+        let h = elu(conv1d(&self.input, x)); // [batch, H, frames]
+        let h = elu(conv1d(&self.hidden, h)); // [batch, H, frames]
         let h = h.swap_dims(1, 2); // [batch, frames, H]
         self.output.forward(h).swap_dims(1, 2) // [batch, 2V, frames]
     }

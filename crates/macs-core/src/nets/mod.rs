@@ -28,6 +28,7 @@ mod contact_net;
 mod contact_predict;
 mod contact_scores;
 mod contact_train;
+mod conv_matmul;
 mod embedding;
 mod error;
 mod hand_data;

@@ -28,6 +28,7 @@ use burn::tensor::{Device, Tensor};
 use serde::{Deserialize, Serialize};
 
 use super::activation::elu;
+use super::conv_matmul::conv1d;
 use super::seeded::SeededInit;
 use super::weights::{NetworkConfig, check_size};
 use super::{ContactDataStats, KEYPOINT_CHANNELS, TRAJ_CHANNELS};
@@ -172,9 +173,9 @@ impl Recognizer {
             (true, false) => keypoints,                                  // [batch, 126, frames]
             _ => trajectory,                                             // [batch, 21, frames]
         };
-        let h = elu(self.first.forward(x)); // [batch, H, frames]
-        let h = elu(self.second.forward(h)); // [batch, H, frames/2]
-        let h = elu(self.third.forward(h)); // [batch, 2H, frames/4]
+        let h = elu(conv1d(&self.first, x)); // [batch, H, frames]
+        let h = elu(conv1d(&self.second, h)); // [batch, H, frames/2]
+        let h = elu(conv1d(&self.third, h)); // [batch, 2H, frames/4]
         let [batch, channels, _] = h.dims();
         let pooled = h.mean_dim(2).reshape([batch, channels]); // [batch, 2H]
         let features = elu(self.features.forward(pooled)); // [batch, F]

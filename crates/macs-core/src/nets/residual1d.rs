@@ -10,6 +10,7 @@ use burn::tensor::ops::PadMode;
 use burn::tensor::{Device, Tensor};
 use serde::{Deserialize, Serialize};
 
+use super::conv_matmul::conv1d;
 use super::seeded::SeededInit;
 
 /// What a k = 3 convolution sees beyond the first and last frame.
@@ -65,9 +66,9 @@ pub(crate) fn conv3(
 /// repeated first when `edge_padding`.
 pub(crate) fn conv_frames(conv: &Conv1d, x: Tensor<3>, edge_padding: bool) -> Tensor<3> {
     if edge_padding {
-        conv.forward(x.pad([(1, 1)], PadMode::Edge)) // [batch, out, frames]
+        conv1d(conv, x.pad([(1, 1)], PadMode::Edge)) // [batch, out, frames]
     } else {
-        conv.forward(x) // [batch, out, frames]
+        conv1d(conv, x) // [batch, out, frames]
     }
 }
 
@@ -103,7 +104,7 @@ impl ResidualBlock1d {
         let h = h + shift.unsqueeze_dim::<3>(2); // [batch, out, frames]
         let h = conv_frames(&self.conv_out, silu(self.norm_out.forward(h)), edge); // [batch, out, frames]
         let skip = match &self.shortcut {
-            Some(conv) => conv.forward(x), // [batch, out, frames]
+            Some(conv) => conv1d(conv, x), // [batch, out, frames]
             None => x,                     // [batch, out, frames]
         };
         h + skip // [batch, out, frames]

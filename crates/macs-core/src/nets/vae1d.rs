@@ -25,6 +25,7 @@ use burn::nn::{GroupNorm, GroupNormConfig};
 use burn::tensor::activation::silu;
 use burn::tensor::{Device, Tensor};
 
+use super::conv_matmul::conv1d;
 use super::embedding::StepConditionEmbedding;
 use super::residual1d::{FramePadding, ResidualBlock1d, conv_frames, conv3};
 use super::seeded::SeededInit;
@@ -154,8 +155,8 @@ impl Vae1d {
         let h = self.level1.forward(conv(&self.down0, h), e); // [batch, 2C, L/2]
         let h = conv(&self.down1, h); // [batch, 2C, L/4]
         Posterior {
-            mean: self.mean.forward(h.clone()),         // [batch, Z, L/4]
-            log_variance: self.log_variance.forward(h), // [batch, Z, L/4]
+            mean: conv1d(&self.mean, h.clone()),         // [batch, Z, L/4]
+            log_variance: conv1d(&self.log_variance, h), // [batch, Z, L/4]
         }
     }
 
