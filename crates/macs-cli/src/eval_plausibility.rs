@@ -137,7 +137,7 @@ pub fn markdown(rows: &[PlausibilityRow]) -> String {
          The paper's value follows each of ours in brackets. Our m_dist is the mean of each \
          frame's deepest penetration (see `macs_core::metrics::plausibility`). The second \
          row pushes each hand out of the object to within 0.05 mm after the paper's fit \
-         (`FitConfig::pushed_out`, off by default because it makes the fit about 12 times \
+         (`FitConfig::pushed_out`, off by default because it makes the fit 7 to 10 times \
          slower).\n\n\
          | method | clips | m_col % ↑ | m_dist mm ↓ | m_touch % ↓ |\n|---|---|---|---|---|\n",
     );

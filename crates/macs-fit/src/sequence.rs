@@ -145,7 +145,9 @@ fn fit_hand(
 
 /// Re-solves the frame with ever stiffer collision while it stays deeper in the object than
 /// [`FitConfig::penetration_tolerance_mm`]; each round starts from the best solution so far and
-/// is kept only when it is shallower. The diagnostics' cost is then that of the stiffer problem.
+/// is kept only when it is shallower. A round gets a fresh frame's budget of cost evaluations:
+/// with the stiff term the frame's budget ran out before the hand was out (on a generated
+/// 0.175 kg pass, 184 of 240 hands stayed deeper than 0.05 mm, none with the fresh budget). The diagnostics' cost is then that of the stiffer problem.
 fn push_out(
     problem: &FrameProblem,
     fitted: (HandParams, FrameDiagnostics),
@@ -171,7 +173,7 @@ fn push_out(
             config: &stiffer,
             ..*problem
         };
-        let (params, diagnostics) = round.solve(best.0, config.max_iterations);
+        let (params, diagnostics) = round.solve(best.0, config.max_fresh_iterations);
         if diagnostics.max_penetration_mm >= best.1.max_penetration_mm {
             break;
         }

@@ -216,7 +216,7 @@ fn contact_and_penetration(scene: &PalmOnSphere, fitted: &FittedFrame) -> (Vec<f
 }
 
 #[test]
-#[ignore = "issue 3 is open: the paper's fit leaves 7 of 43 requested contacts 2-3.9 mm off (target 2 mm) at 2.15 mm penetration; pushed out, no penetration but 27 contacts 2-7.1 mm off"]
+#[ignore = "issue 3 is open: the paper's fit leaves 7 of 43 requested contacts 2-3.9 mm off (target 2 mm) at 2.15 mm penetration; pushed out, no penetration but 25 contacts 2-6.6 mm off"]
 fn requested_contacts_end_on_the_sphere_without_penetration() {
     // L_data and L_touch pull against each other: with the paper's weights (1 : 0.7) a contact
     // patch whose keypoints hold it g mm off ends about g·n_k/(n_k + 0.7·n_c) off (n_k keypoints,
