@@ -1,12 +1,20 @@
 #!/usr/bin/env bash
-# Runs every fuzz target for a bounded time: ./fuzz/run.sh [seconds per target, default 60].
+# Runs every fuzz target for a bounded time: ./fuzz/run.sh [seconds per target, default 60] [--merge].
 # Needs the nightly toolchain; installs cargo-fuzz from crates.io when it is missing.
-# New corpus entries go to fuzz/target/corpus/ (the committed seeds in fuzz/corpus/ stay as
-# they are); a crashing input is copied to fuzz/regressions/<target>/, which
-# tests/fuzz_regressions.rs replays in CI. Exits non-zero when any target crashed.
+# New corpus entries go to fuzz/target/corpus/; with --merge, those that reach code the
+# committed corpus (fuzz/corpus/) does not are then added to it (libFuzzer's -merge=1), to be
+# committed. A crashing input is copied to fuzz/regressions/<target>/. tests/fuzz_regressions.rs
+# replays both folders in CI. Exits non-zero when any target crashed.
 set -uo pipefail
 cd "$(dirname "$0")"
-seconds="${1:-60}"
+seconds=60
+merge=0
+for arg in "$@"; do
+    case "$arg" in
+        --merge) merge=1 ;;
+        *) seconds="$arg" ;;
+    esac
+done
 command -v cargo-fuzz >/dev/null || cargo install cargo-fuzz --locked
 failed=()
 for target in obj gltf trajectory dataset weights; do
@@ -20,6 +28,12 @@ for target in obj gltf trajectory dataset weights; do
         done
     fi
 done
+if [ "$merge" = 1 ]; then
+    for target in obj gltf trajectory dataset weights; do
+        cargo +nightly fuzz run "$target" "corpus/$target" "target/corpus/$target" -- \
+            -merge=1 -max_len=65536 -rss_limit_mb=4096 -timeout=30
+    done
+fi
 if [ "${#failed[@]}" -gt 0 ]; then
     echo "crashed: ${failed[*]} (inputs copied to fuzz/regressions/)" >&2
     exit 1
