@@ -147,7 +147,8 @@ fn fit_hand(
 /// [`FitConfig::penetration_tolerance_mm`]; each round starts from the best solution so far and
 /// is kept only when it is shallower. A round gets a fresh frame's budget of cost evaluations:
 /// with the stiff term the frame's budget ran out before the hand was out (on a generated
-/// 0.175 kg pass, 184 of 240 hands stayed deeper than 0.05 mm, none with the fresh budget). The diagnostics' cost is then that of the stiffer problem.
+/// 0.175 kg pass, 184 of 240 hands stayed deeper than 0.05 mm, none with the fresh budget).
+/// The diagnostics' cost is then that of the stiffer problem.
 fn push_out(
     problem: &FrameProblem,
     fitted: (HandParams, FrameDiagnostics),
