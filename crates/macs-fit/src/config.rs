@@ -63,9 +63,10 @@ pub struct FitConfig {
     /// Deepest penetration (mm) a hand may keep after the fit of Eq. 15. A squared penalty
     /// leaves a vertex where the keypoints' pull balances it, often millimetres deep; a hand
     /// deeper than this is solved again from its solution with λ_col ten times larger and the
-    /// collision margin [`PUSH_OUT_MARGIN_MM`], up to three times, and the shallower result kept. `None` (the default): the paper's fit
-    /// alone. Off by default because it costs: on generated keypoints most frames penetrate a
-    /// little, and each round is another full solve (docs/fitting.md has the figures).
+    /// collision margin [`PUSH_OUT_MARGIN_MM`], up to three times, and the shallower result
+    /// kept. `None` (the default): the paper's fit alone. Off by default because it costs: on
+    /// generated keypoints most frames penetrate a little, and each round is another full
+    /// solve (docs/fitting.md has the figures).
     pub penetration_tolerance_mm: Option<f64>,
     /// Clearance L_col asks of every vertex, in mm: vertices inside the object or closer to
     /// its surface than this are pulled to the surface moved this far out. 0 (the default) is
@@ -78,8 +79,8 @@ pub struct FitConfig {
 /// A squared penalty balances the keypoints' pull instead of overruling it, so with the surface
 /// itself as the aim a hand ends a little inside it however stiff the term (0.084 mm after
 /// three rounds on the 6 mm sunk palm of `tests/fitting.rs`; 0.036 mm with a 0.5 mm margin,
-/// 0.000 mm with 1 mm). Aiming a millimetre out puts that balance outside the object; requested contacts still pull to the surface itself, and
-/// settle between the two.
+/// 0.000 mm with 1 mm). Aiming a millimetre out puts that balance outside the object;
+/// requested contacts still pull to the surface itself, and settle between the two.
 pub const PUSH_OUT_MARGIN_MM: f64 = 1.0;
 
 impl Default for FitConfig {
