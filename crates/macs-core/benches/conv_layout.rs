@@ -19,8 +19,10 @@
 //! and against hard-swish (x · clamp(x + 3, 0, 6) / 6: no transcendental at all), forward and
 //! forward + backward.
 //!
-//! A measurement for BENCHMARKS.md (issue 9: "layouts and layer shapes that map to large
-//! matrix products"), not a layer the networks use.
+//! The measurement behind `nets::conv_matmul` (BENCHMARKS.md, issue 9), kept as it was run:
+//! its `im2col_*` functions take a ready `[C_out, k·C_in]` weight and apply to every layer,
+//! where the networks' `conv1d` permutes Burn's `[C_out, C_in, k]` weight and takes the product
+//! only for trained layers with k·C_in ≥ 256, the ones this bench found faster that way.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use burn::tensor::module::conv1d;
