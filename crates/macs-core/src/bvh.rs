@@ -3,8 +3,8 @@
 //! The tree knows nothing about meshes, hands or objects: it is built from one `f64` box per
 //! primitive and answers with primitive ids, asking the caller for the exact (squared)
 //! distance to a primitive whenever it needs one. The tree is built by obvhs
-//! ([`Bvh2`](obvhs::bvh2::Bvh2): PLOC with reinsertion and leaf collapsing) and copied into
-//! a compact layout of `f32` boxes; the traversals are our own, because obvhs has ray, box
+//! ([`Bvh2`](obvhs::bvh2::Bvh2): PLOC with reinsertion and leaf collapsing) and collapsed
+//! into a 4-wide tree of `f32` boxes; the traversals are our own, because obvhs has ray, box
 //! and point traversals but no nearest-point search.
 //!
 //! # Exactness
@@ -16,14 +16,13 @@
 //! The answer is therefore the same as a brute-force scan with the same distance function
 //! (ties broken towards the smaller primitive id), not just close to it.
 
-use std::cmp::Ordering;
-use std::collections::BinaryHeap;
 use std::time::Duration;
 
 use glam::{DVec3, Vec3A};
 use obvhs::BvhBuildParams;
 use obvhs::aabb::Aabb as Aabb32;
 use obvhs::bvh2::builder::build_bvh2;
+use obvhs::bvh2::node::Bvh2Node;
 
 /// Relative padding applied to every primitive box; see the module docs for why.
 const RELATIVE_PAD: f64 = 1e-7;
@@ -126,64 +125,105 @@ pub struct Nearest {
 }
 
 /// Maximum primitives per leaf. Small leaves keep the boxes tight, so fewer exact distances
-/// are computed; the benchmark (5k-triangle sphere) is fastest at about this size.
+/// are computed; on the benchmark's 5k-triangle sphere (4-wide tree), leaves of 2, 4 and 8
+/// measured within the machine's noise of each other.
 const MAX_LEAF_SIZE: u32 = 4;
 
-/// A tree node, 32 bytes so that two siblings share one cache line.
-#[derive(Debug, Clone, Copy, Default)]
-#[repr(C)]
-struct Node {
-    min: [f32; 3],
-    /// Inner node: index of the left child (the right one follows it). Leaf: first slot.
-    first: u32,
-    max: [f32; 3],
-    /// Zero for inner nodes, else the number of primitives in the leaf.
-    count: u32,
+/// Children per node of the traversed tree.
+const WIDTH: usize = 4;
+
+/// Flag on [`WideNode::child`] marking a leaf; the remaining bits are its first slot.
+const LEAF: u32 = 1 << 31;
+
+/// A node of the 4-wide tree: the boxes of up to four children side by side, one array per
+/// coordinate, so that one visit computes all four box distances in straight-line code the
+/// compiler vectorises, instead of one binary step per level; the tree is half as deep.
+#[derive(Debug, Clone, Copy)]
+#[repr(C, align(64))]
+struct WideNode {
+    /// Smallest corners, `[axis][lane]`; unused lanes hold the empty box.
+    min: [[f32; WIDTH]; 3],
+    /// Largest corners, `[axis][lane]`.
+    max: [[f32; WIDTH]; 3],
+    /// Per lane: an inner child's node index, or [`LEAF`] plus a leaf's first slot.
+    child: [u32; WIDTH],
+    /// Per lane: the number of primitives of a leaf (zero for inner and unused lanes).
+    count: [u32; WIDTH],
 }
 
-impl Node {
-    /// Squared distance from `point` to the box, computed in `f64` on the exact widened
-    /// corners (see the module docs for why this never prunes the true answer).
-    fn distance_squared_to(&self, point: DVec3) -> f64 {
-        let min = DVec3::from_array(self.min.map(f64::from));
-        let max = DVec3::from_array(self.max.map(f64::from));
-        (min - point)
-            .max(point - max)
-            .max(DVec3::ZERO)
-            .length_squared()
+impl WideNode {
+    const UNUSED: Self = Self {
+        min: [[f32::INFINITY; WIDTH]; 3],
+        max: [[f32::NEG_INFINITY; WIDTH]; 3],
+        child: [LEAF; WIDTH],
+        count: [0; WIDTH],
+    };
+
+    /// Per lane, the squared distance from `point` to the box, computed in `f64` on the exact
+    /// widened corners (see the module docs for why this never prunes the true answer), and
+    /// the squared distance to the box's centre (the tie-break of [`visiting_order`]);
+    /// infinite for unused lanes.
+    #[inline]
+    fn distances_squared(&self, point: DVec3) -> ([f64; WIDTH], [f64; WIDTH]) {
+        let mut bound = [0.0f64; WIDTH];
+        let mut centre = [0.0f64; WIDTH];
+        for ((min, max), p) in self.min.iter().zip(&self.max).zip(point.to_array()) {
+            for lane in 0..WIDTH {
+                let (lo, hi) = (f64::from(min[lane]), f64::from(max[lane]));
+                let d = (lo - p).max(p - hi).max(0.0);
+                bound[lane] += d * d;
+                let c = 0.5 * (lo + hi) - p;
+                centre[lane] += c * c;
+            }
+        }
+        (bound, centre)
     }
 
-    fn center_distance_squared(&self, point: DVec3) -> f64 {
-        self.aabb().center().distance_squared(point)
-    }
-
-    fn aabb(&self) -> Aabb {
+    fn lane_box(&self, lane: usize) -> Aabb {
         Aabb {
-            min: DVec3::from_array(self.min.map(f64::from)),
-            max: DVec3::from_array(self.max.map(f64::from)),
+            min: DVec3::from_array(std::array::from_fn(|a| f64::from(self.min[a][lane]))),
+            max: DVec3::from_array(std::array::from_fn(|a| f64::from(self.max[a][lane]))),
+        }
+    }
+
+    /// False for the lanes a node with fewer than four children leaves empty.
+    fn is_used(&self, lane: usize) -> bool {
+        self.child[lane] & LEAF == 0 || self.count[lane] > 0
+    }
+
+    fn lane(&self, lane: usize) -> Child {
+        let child = self.child[lane];
+        if child & LEAF != 0 {
+            Child::Leaf {
+                first: child & !LEAF,
+                count: self.count[lane],
+            }
+        } else {
+            Child::Inner(child)
         }
     }
 }
 
-/// Two nodes on one 64-byte line: the tree stores siblings side by side.
-#[derive(Debug, Clone, Copy, Default)]
-#[repr(C, align(64))]
-struct NodePair([Node; 2]);
+/// What a lane of a [`WideNode`] points at.
+#[derive(Debug, Clone, Copy)]
+enum Child {
+    Inner(u32),
+    Leaf { first: u32, count: u32 },
+}
 
 /// A bounding volume hierarchy over primitive boxes.
 ///
-/// Built by obvhs (PLOC with reinsertion and leaf collapsing), then copied into a compact
-/// layout for the traversals: 32-byte nodes, siblings on one cache line. Queries are
-/// read-only, so one tree serves any number of threads.
+/// Built by obvhs (PLOC with reinsertion and leaf collapsing), then collapsed into a 4-wide
+/// tree for the traversals: each node holds its children's boxes side by side, so a visit
+/// tests four boxes at once. Queries are read-only, so one tree serves any number of
+/// threads.
 #[derive(Clone)]
 pub struct Bvh {
-    /// Node `i` lives at position `i + 1` of the flattened pairs: obvhs numbers the root 0
-    /// and sibling pairs `(2k + 1, 2k + 2)`, so the shift puts every pair on one line.
-    pairs: Vec<NodePair>,
+    /// The wide nodes, root first.
+    nodes: Vec<WideNode>,
     /// Caller's primitive id for each leaf slot.
     slot_ids: Vec<u32>,
     primitive_count: usize,
-    node_count: usize,
 }
 
 impl std::fmt::Debug for Bvh {
@@ -191,7 +231,7 @@ impl std::fmt::Debug for Bvh {
         f.debug_struct("Bvh")
             .field("primitives", &self.primitive_count)
             .field("indexed", &self.slot_ids.len())
-            .field("nodes", &self.node_count)
+            .field("nodes", &self.nodes.len())
             .finish()
     }
 }
@@ -221,23 +261,15 @@ impl Bvh {
             .iter()
             .map(|&k| ids[k as usize])
             .collect();
-        let mut pairs = vec![NodePair::default(); tree.nodes.len().div_ceil(2) + 1];
-        for (i, n) in tree.nodes.iter().enumerate() {
-            let b = n.aabb();
-            let node = Node {
-                min: b.min.to_array(),
-                first: n.first_index,
-                max: b.max.to_array(),
-                count: n.prim_count,
-            };
-            let at = i + 1;
-            pairs[at / 2].0[at % 2] = node;
-        }
+        let nodes = if narrow.is_empty() {
+            Vec::new()
+        } else {
+            collapse(&tree.nodes)
+        };
         Self {
-            pairs,
+            nodes,
             slot_ids,
             primitive_count: boxes.len(),
-            node_count: tree.nodes.len(),
         }
     }
 
@@ -251,9 +283,9 @@ impl Bvh {
         self.slot_ids.is_empty()
     }
 
-    /// Number of tree nodes (for diagnostics and benchmarks).
+    /// Number of (4-wide) tree nodes, for diagnostics and benchmarks.
     pub fn node_count(&self) -> usize {
-        self.node_count
+        self.nodes.len()
     }
 
     /// The ids of the indexed primitives in the order the leaves hold them.
@@ -265,24 +297,18 @@ impl Bvh {
         &self.slot_ids
     }
 
-    fn node(&self, index: u32) -> &Node {
-        let at = index as usize + 1;
-        &self.pairs[at / 2].0[at % 2]
+    /// Caller's ids of the primitives of a leaf.
+    fn leaf_ids(&self, first: u32, count: u32) -> &[u32] {
+        let start = first as usize;
+        &self.slot_ids[start..start + count as usize]
     }
 
-    /// Caller's ids of the primitives in leaf `node`.
-    fn leaf_ids(&self, node: &Node) -> &[u32] {
-        let start = node.first as usize;
-        &self.slot_ids[start..start + node.count as usize]
-    }
-
-    /// The primitive nearest to `point`, by a best-first traversal.
+    /// The primitive nearest to `point`, by a depth-first traversal nearest child first.
     ///
     /// `distance_squared(id)` must return the exact squared distance from `point` to
     /// primitive `id`, which must lie inside its box; return `f64::INFINITY` (or NaN) to skip
-    /// a primitive. Nodes are visited in order of their box distance and pruned as soon as
-    /// they cannot beat the best so far, so a query near a surface evaluates about ten
-    /// primitives. Ties go to the smaller id. `None` when every primitive was skipped.
+    /// a primitive. Children are visited nearest box first and pruned as soon as they cannot
+    /// beat the best so far, so a query near a surface evaluates about ten primitives. Ties go to the smaller id. `None` when every primitive was skipped.
     pub fn nearest(
         &self,
         point: DVec3,
@@ -307,67 +333,51 @@ impl Bvh {
             primitive: u32::MAX,
             distance_squared: radius * radius,
         };
-        // Best-first with greedy descent: from the node in hand, step straight into the
-        // nearer child and queue the farther one; at a leaf (or a pruned child), take the
-        // nearest queued node next. Half the queue traffic of pushing both children, and the
-        // first leaf reached gives a tight bound early.
-        let mut queue = PendingQueue::default();
-        let mut node = 0u32;
-        loop {
-            let n = self.node(node);
-            let mut next = None;
-            if n.count != 0 {
-                for &id in self.leaf_ids(n) {
-                    let d = distance_squared(id);
-                    // Infinite or NaN: the caller asked to skip this primitive.
-                    if !d.is_finite() {
-                        continue;
-                    }
-                    if d < best.distance_squared
-                        || (d == best.distance_squared && id < best.primitive)
-                    {
-                        best = Nearest {
-                            primitive: id,
-                            distance_squared: d,
-                        };
+        // Depth-first in order of distance: at an inner node, the children that can still
+        // win go on the stack farthest first, so the nearest is taken next; an entry popped
+        // after a closer primitive was found is pruned by the bound it was pushed with. The
+        // first leaf reached gives a tight bound early, and near a surface this visits about
+        // as few nodes as a best-first search, without its priority queue.
+        let mut stack = PendingStack::default();
+        stack.push(Pending {
+            distance_squared: 0.0,
+            child: Child::Inner(0),
+        });
+        while let Some(pending) = stack.pop() {
+            if pending.distance_squared > best.distance_squared {
+                continue;
+            }
+            match pending.child {
+                Child::Leaf { first, count } => {
+                    for &id in self.leaf_ids(first, count) {
+                        let d = distance_squared(id);
+                        // Infinite or NaN: the caller asked to skip this primitive.
+                        if !d.is_finite() {
+                            continue;
+                        }
+                        if d < best.distance_squared
+                            || (d == best.distance_squared && id < best.primitive)
+                        {
+                            best = Nearest {
+                                primitive: id,
+                                distance_squared: d,
+                            };
+                        }
                     }
                 }
-            } else {
-                let (left, right) = (n.first, n.first + 1);
-                let d_left = self.node(left).distance_squared_to(point);
-                let d_right = self.node(right).distance_squared_to(point);
-                // Inside both boxes (common near the root), the one whose centre is nearer
-                // is the better guess for where the nearest primitive is.
-                let left_first = if d_left == d_right {
-                    self.node(left).center_distance_squared(point)
-                        <= self.node(right).center_distance_squared(point)
-                } else {
-                    d_left < d_right
-                };
-                let ((near, d_near), (far, d_far)) = if left_first {
-                    ((left, d_left), (right, d_right))
-                } else {
-                    ((right, d_right), (left, d_left))
-                };
-                if d_far <= best.distance_squared {
-                    queue.push(Pending {
-                        distance_squared: d_far,
-                        node: far,
-                    });
-                }
-                if d_near <= best.distance_squared {
-                    next = Some(near);
+                Child::Inner(index) => {
+                    let node = &self.nodes[index as usize];
+                    let (bounds, centres) = node.distances_squared(point);
+                    for lane in visiting_order(&bounds, &centres).into_iter().rev() {
+                        if bounds[lane] <= best.distance_squared && node.is_used(lane) {
+                            stack.push(Pending {
+                                distance_squared: bounds[lane],
+                                child: node.lane(lane),
+                            });
+                        }
+                    }
                 }
             }
-            node = match next {
-                Some(near) => near,
-                // The queue pops in increasing bound order: once the nearest queued node
-                // cannot win, nothing left can.
-                None => match queue.pop_nearest() {
-                    Some(p) if p.distance_squared <= best.distance_squared => p.node,
-                    _ => break,
-                },
-            };
         }
         (best.primitive != u32::MAX).then_some(best)
     }
@@ -387,23 +397,15 @@ impl Bvh {
         if self.is_empty() || limit.is_nan() {
             return found;
         }
-        let mut stack = vec![0u32];
-        while let Some(node) = stack.pop() {
-            let n = self.node(node);
-            if n.distance_squared_to(point) > limit {
-                continue;
-            }
-            if n.count != 0 {
-                for &id in self.leaf_ids(n) {
-                    let d = distance_squared(id);
-                    if d <= limit {
-                        found.push((id, d));
-                    }
+        self.visit(
+            |node| node.distances_squared(point).0.map(|d| d <= limit),
+            |id| {
+                let d = distance_squared(id);
+                if d <= limit {
+                    found.push((id, d));
                 }
-            } else {
-                stack.extend([n.first, n.first + 1]);
-            }
-        }
+            },
+        );
         found.sort_unstable_by_key(|&(id, _)| id);
         found
     }
@@ -412,116 +414,156 @@ impl Bvh {
     ///
     /// Conservative: it may report primitives whose exact boxes only come within the padding
     /// margin of `query`, never misses one that overlaps. Order is unspecified.
-    pub fn for_each_overlapping(&self, query: &Aabb, mut visit: impl FnMut(u32)) {
+    pub fn for_each_overlapping(&self, query: &Aabb, visit: impl FnMut(u32)) {
         if self.is_empty() || !query.is_valid() {
             return;
         }
+        self.visit(
+            |node| std::array::from_fn(|lane| node.lane_box(lane).intersects(query)),
+            visit,
+        );
+    }
+
+    /// Depth-first walk of every child `enter` accepts, calling `primitive(id)` for each
+    /// primitive of the accepted leaves.
+    fn visit(
+        &self,
+        mut enter: impl FnMut(&WideNode) -> [bool; WIDTH],
+        mut primitive: impl FnMut(u32),
+    ) {
         let mut stack = vec![0u32];
-        while let Some(node) = stack.pop() {
-            let n = self.node(node);
-            if !n.aabb().intersects(query) {
-                continue;
-            }
-            if n.count != 0 {
-                self.leaf_ids(n).iter().for_each(|&id| visit(id));
-            } else {
-                stack.extend([n.first, n.first + 1]);
+        while let Some(index) = stack.pop() {
+            let node = &self.nodes[index as usize];
+            for (lane, accepted) in enter(node).into_iter().enumerate() {
+                if !accepted {
+                    continue;
+                }
+                match node.lane(lane) {
+                    Child::Inner(child) => stack.push(child),
+                    Child::Leaf { first, count } => {
+                        self.leaf_ids(first, count)
+                            .iter()
+                            .for_each(|&id| primitive(id));
+                    }
+                }
             }
         }
     }
 }
 
-/// A node waiting in the best-first queue, with the lower bound it was queued with.
+/// The lanes of a node from the nearest box to the farthest. Boxes the point is inside of
+/// (common near the root, where they all give zero) are ordered by their centres' distance,
+/// the better guess for where the nearest primitive is. A sorting network on the keys.
+#[inline]
+fn visiting_order(bounds: &[f64; WIDTH], centres: &[f64; WIDTH]) -> [usize; WIDTH] {
+    let key = |lane: usize| (bounds[lane], centres[lane]);
+    let mut order = [0, 1, 2, 3];
+    for (a, b) in [(0, 1), (2, 3), (0, 2), (1, 3), (1, 2)] {
+        if key(order[b]) < key(order[a]) {
+            order.swap(a, b);
+        }
+    }
+    order
+}
+
+/// Collapses obvhs's binary tree (root 0, the children of an inner node at `first_index`
+/// and `first_index + 1`) into 4-wide nodes: each wide node takes a binary node's children
+/// and keeps opening its largest inner child (by surface area) until it has four lanes or
+/// only leaves. Wide nodes are numbered depth-first, so a descent reads nearby memory.
+fn collapse(binary: &[Bvh2Node]) -> Vec<WideNode> {
+    let mut nodes = vec![WideNode::UNUSED];
+    let mut pending = vec![(0usize, 0usize)];
+    while let Some((source, target)) = pending.pop() {
+        let root = &binary[source];
+        let mut lanes: Vec<usize> = if root.is_leaf() {
+            vec![source]
+        } else {
+            let first = root.first_index as usize;
+            vec![first, first + 1]
+        };
+        while lanes.len() < WIDTH {
+            let widest = (0..lanes.len())
+                .filter(|&lane| !binary[lanes[lane]].is_leaf())
+                .max_by(|&a, &b| {
+                    let area = |lane: usize| binary[lanes[lane]].aabb().half_area();
+                    area(a).total_cmp(&area(b))
+                });
+            let Some(lane) = widest else { break };
+            let first = binary[lanes[lane]].first_index as usize;
+            lanes[lane] = first;
+            lanes.push(first + 1);
+        }
+        let mut node = WideNode::UNUSED;
+        for (lane, &n) in lanes.iter().enumerate() {
+            let b = binary[n].aabb();
+            for axis in 0..3 {
+                node.min[axis][lane] = b.min[axis];
+                node.max[axis][lane] = b.max[axis];
+            }
+            if binary[n].is_leaf() {
+                node.child[lane] = LEAF | binary[n].first_index;
+                node.count[lane] = binary[n].prim_count;
+            } else {
+                node.child[lane] = nodes.len() as u32;
+                pending.push((n, nodes.len()));
+                nodes.push(WideNode::UNUSED);
+            }
+        }
+        nodes[target] = node;
+    }
+    nodes
+}
+
+/// A child waiting on the traversal stack, with the lower bound it was pushed with.
 #[derive(Debug, Clone, Copy)]
 struct Pending {
     distance_squared: f64,
-    node: u32,
+    child: Child,
 }
 
-impl PartialEq for Pending {
-    fn eq(&self, other: &Self) -> bool {
-        self.cmp(other) == Ordering::Equal
-    }
-}
+/// Inline capacity of [`PendingStack`]: a depth-first walk keeps at most three siblings per
+/// level, so only trees deeper than about twenty levels spill.
+const INLINE_PENDING: usize = 64;
 
-impl Eq for Pending {}
-
-impl PartialOrd for Pending {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
-}
-
-impl Ord for Pending {
-    fn cmp(&self, other: &Self) -> Ordering {
-        // Reversed: `BinaryHeap` is a max-heap and the nearest entry should be on top.
-        other
-            .distance_squared
-            .total_cmp(&self.distance_squared)
-            .then_with(|| other.node.cmp(&self.node))
-    }
-}
-
-/// Inline capacity of [`PendingQueue`]: pruning keeps the queue of a query near a surface
-/// to about a dozen nodes, so only far queries spill.
-const INLINE_PENDING: usize = 32;
-
-/// The best-first priority queue. A small unsorted array popped by a linear scan holds the
-/// first entries: at the dozen entries a query near the surface queues, scanning one array
-/// of bounds is faster than a binary heap's sifting (measured: 20 % of the query time), and
-/// nothing is allocated. Entries beyond it go to a binary heap, which wins for the long
-/// queues of far queries.
-struct PendingQueue {
-    bounds: [f64; INLINE_PENDING],
-    nodes: [u32; INLINE_PENDING],
+/// The traversal stack: an inline array (no allocation per query), spilling to a vector
+/// for very deep trees.
+struct PendingStack {
+    inline: [Pending; INLINE_PENDING],
     len: usize,
-    spill: BinaryHeap<Pending>,
+    spill: Vec<Pending>,
 }
 
-impl Default for PendingQueue {
+impl Default for PendingStack {
     fn default() -> Self {
         Self {
-            bounds: [0.0; INLINE_PENDING],
-            nodes: [0; INLINE_PENDING],
+            inline: [Pending {
+                distance_squared: 0.0,
+                child: Child::Inner(0),
+            }; INLINE_PENDING],
             len: 0,
-            spill: BinaryHeap::new(),
+            spill: Vec::new(),
         }
     }
 }
 
-impl PendingQueue {
+impl PendingStack {
+    #[inline]
     fn push(&mut self, pending: Pending) {
         if self.len < INLINE_PENDING {
-            self.bounds[self.len] = pending.distance_squared;
-            self.nodes[self.len] = pending.node;
+            self.inline[self.len] = pending;
             self.len += 1;
         } else {
             self.spill.push(pending);
         }
     }
 
-    /// Removes and returns an entry with the smallest bound.
-    fn pop_nearest(&mut self) -> Option<Pending> {
-        let mut nearest: Option<(usize, f64)> = None;
-        for (i, &d) in self.bounds[..self.len].iter().enumerate() {
-            if nearest.is_none_or(|(_, b)| d < b) {
-                nearest = Some((i, d));
-            }
+    #[inline]
+    fn pop(&mut self) -> Option<Pending> {
+        if let Some(pending) = self.spill.pop() {
+            return Some(pending);
         }
-        match (nearest, self.spill.peek()) {
-            (Some((_, d)), Some(top)) if top.distance_squared < d => self.spill.pop(),
-            (Some((i, d)), _) => {
-                let found = Pending {
-                    distance_squared: d,
-                    node: self.nodes[i],
-                };
-                self.len -= 1;
-                self.bounds[i] = self.bounds[self.len];
-                self.nodes[i] = self.nodes[self.len];
-                Some(found)
-            }
-            (None, _) => self.spill.pop(),
-        }
+        self.len = self.len.checked_sub(1)?;
+        Some(self.inline[self.len])
     }
 }
 
@@ -666,6 +708,24 @@ mod tests {
                 assert!(got.binary_search(&(i as u32)).is_ok(), "missed box {i}");
             }
         }
+    }
+
+    #[test]
+    fn the_traversal_stack_spills_and_stays_last_in_first_out() {
+        let mut stack = PendingStack::default();
+        let count = 3 * INLINE_PENDING as u32;
+        for i in 0..count {
+            stack.push(Pending {
+                distance_squared: f64::from(i),
+                child: Child::Inner(i),
+            });
+        }
+        for i in (0..count).rev() {
+            let popped = stack.pop().unwrap();
+            assert!(matches!(popped.child, Child::Inner(n) if n == i));
+            assert_eq!(popped.distance_squared, f64::from(i));
+        }
+        assert!(stack.pop().is_none());
     }
 
     #[test]
