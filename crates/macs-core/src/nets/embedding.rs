@@ -6,9 +6,9 @@
 //! two are summed. It is computed once per forward pass and each block projects it to its own
 //! width, so the conditioning costs two small matrix products per step, not per layer.
 
+use super::activation::silu;
 use burn::module::Module;
 use burn::nn::{Linear, LinearConfig};
-use burn::tensor::activation::silu;
 use burn::tensor::{Device, Tensor};
 
 use super::seeded::SeededInit;

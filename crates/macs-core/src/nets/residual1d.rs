@@ -2,10 +2,10 @@
 //! frame axis with the step-and-condition embedding added between them (Ho et al.'s block in
 //! 1D), plus a 1 × 1 convolution on the shortcut when the width changes.
 
+use super::activation::silu;
 use burn::module::Module;
 use burn::nn::conv::{Conv1d, Conv1dConfig};
 use burn::nn::{GroupNorm, GroupNormConfig, Linear, LinearConfig, PaddingConfig1d};
-use burn::tensor::activation::silu;
 use burn::tensor::ops::PadMode;
 use burn::tensor::{Device, Tensor};
 use serde::{Deserialize, Serialize};

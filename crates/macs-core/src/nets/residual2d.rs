@@ -7,10 +7,10 @@
 //! MediaPipe order (a finger's consecutive joints, or the last joint of one finger and the
 //! first of the next); wider relations come from the down-sampled levels.
 
+use super::activation::silu;
 use burn::module::Module;
 use burn::nn::conv::{Conv2d, Conv2dConfig};
 use burn::nn::{GroupNorm, GroupNormConfig, Linear, LinearConfig, PaddingConfig2d};
-use burn::tensor::activation::silu;
 use burn::tensor::{Device, Tensor};
 
 use super::seeded::SeededInit;

@@ -35,11 +35,11 @@
 //! about 9× the MAC estimate; norms, element-wise ops and autodiff bookkeeping dominate at this
 //! width. Measure a release build before sizing a run.
 
+use super::activation::silu;
 use burn::config::Config;
 use burn::module::Module;
 use burn::nn::conv::Conv1d;
 use burn::nn::{GroupNorm, GroupNormConfig};
-use burn::tensor::activation::silu;
 use burn::tensor::{Device, Tensor};
 
 use super::embedding::StepConditionEmbedding;

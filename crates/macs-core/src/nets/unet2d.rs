@@ -42,11 +42,11 @@
 //! at this size measured 1.9 GMAC/s forward). That is some 750 steps per hour, against ≈ 1 750
 //! for the temporal 1D UNet at C = 128 under the same load.
 
+use super::activation::silu;
 use burn::config::Config;
 use burn::module::Module;
 use burn::nn::conv::Conv2d;
 use burn::nn::{GroupNorm, GroupNormConfig};
-use burn::tensor::activation::silu;
 use burn::tensor::{Device, Tensor};
 
 use super::embedding::StepConditionEmbedding;

@@ -18,11 +18,11 @@
 //! the trajectory could not put the hands where the object is. The condition (mass, action)
 //! enters every block through the same embedding as the diffusion models', at step 0.
 
+use super::activation::silu;
 use burn::config::Config;
 use burn::module::Module;
 use burn::nn::conv::{Conv1d, Conv1dConfig};
 use burn::nn::{GroupNorm, GroupNormConfig};
-use burn::tensor::activation::silu;
 use burn::tensor::{Device, Tensor};
 
 use super::conv_matmul::conv1d;
