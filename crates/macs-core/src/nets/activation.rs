@@ -10,7 +10,7 @@
 //!   step (BENCHMARKS.md, "Where our time goes").
 
 use burn::tensor::activation;
-use burn::tensor::{Device, Tensor};
+use burn::tensor::{DType, Device, Tensor};
 use wide::f32x8;
 
 /// ELU with α = 1: x for x > 0, e^x − 1 otherwise, as max(x, 0) + e^min(x, 0) − 1 (the
@@ -21,13 +21,13 @@ pub(crate) fn elu<const D: usize>(x: Tensor<D>) -> Tensor<D> {
 
 /// SiLU, x·σ(x) = x / (1 + e^−x).
 ///
-/// On the flex CPU device without autodiff (sampling) it runs over the tensor's values on the
-/// host, eight at a time, with `wide`'s SIMD exponential instead of a libm call per element.
-/// Everywhere else (training,
-/// whose backward autodiff must record, and GPU devices, where a host round trip would cost
-/// more than it saves) it is Burn's `activation::silu`.
+/// For `f32` tensors on the flex CPU device without autodiff (sampling) it runs over the
+/// tensor's values on the host, eight at a time, with `wide`'s SIMD exponential instead of a
+/// libm call per element. Everywhere else (training, whose backward autodiff must record;
+/// GPU devices, where a host round trip would cost more than it saves; other float types) it
+/// is Burn's `activation::silu`.
 pub(crate) fn silu<const D: usize>(x: Tensor<D>) -> Tensor<D> {
-    if x.is_autodiff() || x.device() != Device::flex() {
+    if !runs_on_the_host(&x) {
         return activation::silu(x);
     }
     let device = x.device();
@@ -37,9 +37,14 @@ pub(crate) fn silu<const D: usize>(x: Tensor<D>) -> Tensor<D> {
             silu_in_place(values);
             Tensor::from_data(data, &device)
         }
-        // Another float type: Burn's op handles it.
+        // The values could not be viewed as f32 after all: Burn's op handles them.
         Err(_) => activation::silu(Tensor::from_data(data, &device)),
     }
+}
+
+/// Whether [`silu`] computes `x`'s values itself rather than through Burn's op.
+fn runs_on_the_host<const D: usize>(x: &Tensor<D>) -> bool {
+    !x.is_autodiff() && x.device() == Device::flex() && x.dtype() == DType::F32
 }
 
 /// `v ← v·σ(v)` for every value, eight lanes at a time. σ is taken as 1 / (1 + e^−|v|) or
@@ -78,6 +83,10 @@ mod tests {
         let n = values.len();
         let flex = Device::flex();
         let x = Tensor::<1>::from_data(TensorData::new(values.clone(), [n]), &flex);
+        assert!(
+            runs_on_the_host(&x),
+            "sampling tensors should take the vectorised path"
+        );
         let fast = silu(x.clone()).into_data().try_into_vec::<f32>().unwrap();
         let burn = activation::silu(x)
             .into_data()
