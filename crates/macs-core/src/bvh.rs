@@ -308,7 +308,8 @@ impl Bvh {
     /// `distance_squared(id)` must return the exact squared distance from `point` to
     /// primitive `id`, which must lie inside its box; return `f64::INFINITY` (or NaN) to skip
     /// a primitive. Children are visited nearest box first and pruned as soon as they cannot
-    /// beat the best so far, so a query near a surface evaluates about ten primitives. Ties go to the smaller id. `None` when every primitive was skipped.
+    /// beat the best so far, so a query near a surface evaluates about ten primitives. Ties
+    /// go to the smaller id. `None` when every primitive was skipped.
     pub fn nearest(
         &self,
         point: DVec3,

@@ -51,18 +51,19 @@ fn runs_on_the_host<const D: usize>(x: &Tensor<D>) -> bool {
 /// e^−|v| / (1 + e^−|v|) by sign, as Burn does, so the exponential never overflows and
 /// large negative inputs keep their tiny, nonzero SiLU.
 fn silu_in_place(values: &mut [f32]) {
+    let silu8 = |v: f32x8| {
+        let e = (-v.abs()).exp();
+        v * (v.simd_ge(f32x8::ZERO).select(f32x8::ONE, e) / (f32x8::ONE + e))
+    };
     let mut lanes = values.chunks_exact_mut(8);
     for chunk in &mut lanes {
-        let v = f32x8::from(&*chunk);
-        let e = (-v.abs()).exp();
-        let sigmoid = v.simd_ge(f32x8::ZERO).select(f32x8::ONE, e) / (f32x8::ONE + e);
-        chunk.copy_from_slice(&(v * sigmoid).to_array());
+        chunk.copy_from_slice(&silu8(f32x8::from(&*chunk)).to_array());
     }
-    for v in lanes.into_remainder() {
-        let e = (-v.abs()).exp();
-        let sigmoid = if *v >= 0.0 { 1.0 } else { e } / (1.0 + e);
-        *v *= sigmoid;
-    }
+    // The last few values go through the same formula, zero-padded to eight lanes.
+    let rest = lanes.into_remainder();
+    let mut padded = [0.0f32; 8];
+    padded[..rest.len()].copy_from_slice(rest);
+    rest.copy_from_slice(&silu8(f32x8::from(padded)).to_array()[..rest.len()]);
 }
 
 #[cfg(test)]
@@ -76,11 +77,16 @@ mod tests {
     fn fast_silu_matches_burns_within_float_rounding() {
         // Wide values, the ±88 edges where e^−x overflows or vanishes, and a length that
         // leaves a remainder after the eight-lane chunks.
-        let values: Vec<f32> = (0..203)
+        let values: Vec<f32> = (0..202)
             .map(|i| (i as f32 - 101.0) * 0.97)
             .chain([-200.0, 200.0, 0.0, -0.0, 1e-30])
             .collect();
         let n = values.len();
+        assert_ne!(
+            n % 8,
+            0,
+            "the values should leave a remainder after the 8-lane chunks"
+        );
         let flex = Device::flex();
         let x = Tensor::<1>::from_data(TensorData::new(values.clone(), [n]), &flex);
         assert!(
