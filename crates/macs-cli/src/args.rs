@@ -232,6 +232,11 @@ pub struct TrainArgs {
     /// of the paper's Table 3), into OUT/<name>_no_<term>/.
     #[arg(long, value_enum, value_delimiter = ',')]
     pub without: Vec<LossTermArg>,
+    /// The base channel width of the baselines' generators (vae, vaegan), both halves.
+    /// Default: the width of the diffusion model each half replaces (64 for trajectories, 128
+    /// for hands).
+    #[arg(long)]
+    pub baseline_width: Option<usize>,
     /// HandDiff's network: the temporal 1D UNet with the keypoints as channels (the default:
     /// 2.3× faster per step here), or the paper's 2D UNet over frames × keypoints.
     #[arg(long, value_enum, default_value_t = HandArchArg::Temporal1d)]
@@ -301,6 +306,14 @@ pub enum ModelArg {
     Vae,
     /// The VAE-GAN baseline, likewise (OUT/vaegan_traj, OUT/vaegan_hand). Not part of `all`.
     Vaegan,
+    /// The VAE baseline's trajectory half alone.
+    VaeTraj,
+    /// The VAE baseline's hand half alone.
+    VaeHand,
+    /// The VAE-GAN baseline's trajectory half alone.
+    VaeganTraj,
+    /// The VAE-GAN baseline's hand half alone.
+    VaeganHand,
 }
 
 /// HandDiff's architecture on the command line.

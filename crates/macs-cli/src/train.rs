@@ -16,6 +16,8 @@ use macs::core::nets::{
 };
 use macs::core::training::{LossLog, RunSettings, RunSummary, StepReport, train};
 
+use BaselineTarget::{Hands, Trajectory};
+
 use crate::args::{
     DeviceArg, HandArchArg, LossTermArg, ModelArg, PaddingArg, PredictArg, TrainArgs,
 };
@@ -49,11 +51,15 @@ impl Network {
             ModelArg::Recognizers => RecognizerInput::ALL.map(Network::Recognizer).to_vec(),
             ModelArg::Vae => Network::baselines(BaselineKind::Vae),
             ModelArg::Vaegan => Network::baselines(BaselineKind::VaeGan),
+            ModelArg::VaeTraj => vec![Network::Baseline(BaselineKind::Vae, Trajectory)],
+            ModelArg::VaeHand => vec![Network::Baseline(BaselineKind::Vae, Hands)],
+            ModelArg::VaeganTraj => vec![Network::Baseline(BaselineKind::VaeGan, Trajectory)],
+            ModelArg::VaeganHand => vec![Network::Baseline(BaselineKind::VaeGan, Hands)],
         }
     }
 
     fn baselines(kind: BaselineKind) -> Vec<Network> {
-        [BaselineTarget::Trajectory, BaselineTarget::Hands]
+        [Trajectory, Hands]
             .map(|target| Network::Baseline(kind, target))
             .to_vec()
     }
@@ -122,6 +128,10 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
             .any(|n| !matches!(n, Network::Traj | Network::Hand))
     {
         bail!("--without applies to the diffusion models (traj, hand) only");
+    }
+    if args.baseline_width.is_some() && networks.iter().any(|n| !matches!(n, Network::Baseline(..)))
+    {
+        bail!("--baseline-width applies to the baselines (vae, vaegan) only");
     }
     if args.no_mass && networks.iter().any(|n| !n.has_mass_switch()) {
         bail!("--no-mass applies to the generators (traj, hand, vae, vaegan) only");
@@ -206,11 +216,12 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
             }
             Network::Baseline(kind, target) => {
                 // The generator has the width and the λ_geo schedule of the diffusion model
-                // it replaces.
+                // it replaces, unless --baseline-width says otherwise.
                 let (width, steps) = match target {
                     BaselineTarget::Trajectory => (64, 300),
                     BaselineTarget::Hands => (128, 150),
                 };
+                let width = args.baseline_width.unwrap_or(width);
                 let config = BaselineConfig::new(
                     kind,
                     target,

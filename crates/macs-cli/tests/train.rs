@@ -56,6 +56,35 @@ fn trains_resumes_and_refuses_what_it_cannot_continue() {
     let (ok, _, stderr) = train(&["--steps", "4", "--restart"]);
     assert!(ok, "{stderr}");
 
+    // One half of a baseline trains alone, at the width asked for; the width is refused
+    // for a network that is not a baseline.
+    let (ok, _, stderr) = macs(
+        dir.path(),
+        &[
+            "train",
+            "vae-hand",
+            "--data",
+            "data",
+            "--out",
+            "runs",
+            "--batch",
+            "2",
+            "--steps",
+            "1",
+            "--baseline-width",
+            "16",
+        ],
+    );
+    assert!(ok, "{stderr}");
+    let config = std::fs::read_to_string(dir.path().join("runs/vae_hand/config.json")).unwrap();
+    assert!(config.contains("\"base_channels\": 16"), "{config}");
+    assert!(!dir.path().join("runs/vae_traj").exists());
+    let (ok, _, stderr) = train(&["--steps", "4", "--baseline-width", "16"]);
+    assert!(
+        !ok && stderr.contains("--baseline-width applies to"),
+        "{stderr}"
+    );
+
     let (ok, _, stderr) = macs(
         dir.path(),
         &["train", "traj", "--data", "missing", "--out", "runs2"],
