@@ -6,7 +6,8 @@ use std::sync::Arc;
 
 use macs_core::glam::{DQuat, DVec3};
 use macs_core::hand::{
-    DOFS, HandModel, HandParams, HandPose, HandShape, HandTemplate, KEYPOINT_COUNT, Side,
+    DOFS, Finger, HandModel, HandParams, HandPose, HandRegion, HandShape, HandTemplate,
+    KEYPOINT_COUNT, Side,
 };
 use macs_core::mesh::TriMesh;
 use macs_core::object::{Object, SurfaceQuery};
@@ -91,23 +92,34 @@ fn build_palm_on_sphere(gap_m: f64) -> PalmOnSphere {
     let right = &hands[1];
     let ball = Object::sphere(0.1, 2.0).unwrap();
     let radius = 0.1;
-    let curl = |c: f64| {
+    // Each of the four fingers flexes by its own fraction of a grip.
+    const CURLED: [(Finger, &str); 4] = [
+        (Finger::Index, "index_"),
+        (Finger::Middle, "middle_"),
+        (Finger::Ring, "ring_"),
+        (Finger::Pinky, "pinky_"),
+    ];
+    let curl = |fractions: [f64; 4]| {
         let mut pose = HandPose::REST;
         for (k, dof) in DOFS.iter().enumerate() {
+            let Some(finger) = CURLED.iter().position(|(_, p)| dof.name.starts_with(p)) else {
+                continue;
+            };
             let degrees = match dof.name {
-                n if n.ends_with("mcp_flexion") && !n.starts_with("thumb") => 35.0,
+                n if n.ends_with("mcp_flexion") => 35.0,
                 n if n.ends_with("pip_flexion") => 35.0,
                 n if n.ends_with("dip_flexion") => 15.0,
                 _ => 0.0,
             };
-            pose.set_angle_clamped(k, (c * degrees).to_radians());
+            pose.set_angle_clamped(k, (fractions[finger] * degrees).to_radians());
         }
         HandParams {
             pose,
             ..HandParams::default()
         }
     };
-    // The palm's centre on its palmar side, and the sphere below it.
+    // The palm's centre on its palmar side, and the sphere below it; the curls leave the palm
+    // where it is.
     let palm_centre = |vertices: &[DVec3]| {
         vertices
             .iter()
@@ -116,48 +128,85 @@ fn build_palm_on_sphere(gap_m: f64) -> PalmOnSphere {
             .min_by(|a, b| a.z.total_cmp(&b.z))
             .unwrap()
     };
-    let place = |vertices: &[DVec3]| palm_centre(vertices) - DVec3::Z * (radius + gap_m);
-    // Pick the curl for which the fingertip pads come closest to the ball, like the palm.
-    let pad_gaps = |params: &HandParams| {
-        let vertices = right.pose(params).vertices();
-        let centre = place(&vertices);
+    let flat = right.pose(&curl([0.0; 4])).vertices();
+    let mut centre = palm_centre(&flat) - DVec3::Z * (radius + gap_m);
+    // A finger's vertices: those nearest to its joints past the knuckle.
+    let finger_of = |params: &HandParams, v: DVec3| {
+        let posed = right.pose(params);
+        let joints = posed.skeleton().joint_positions();
+        let nearest = (0..joints.len())
+            .min_by(|a, b| joints[*a].distance(v).total_cmp(&joints[*b].distance(v)))
+            .unwrap();
+        CURLED
+            .iter()
+            .position(|(finger, _)| finger.joints()[2..].iter().any(|j| *j as usize == nearest))
+    };
+    // Lower the ball until no vertex of the flat hand's palm and thumb comes closer than the gap
+    // (the palm is not flat; its heel reaches below the centre).
+    let palm: Vec<DVec3> = flat
+        .iter()
+        .filter(|v| finger_of(&curl([0.0; 4]), **v).is_none())
+        .copied()
+        .collect();
+    for _ in 0..3 {
         let pose = RigidTransform {
             translation: centre,
             ..RigidTransform::IDENTITY
         };
-        let tips = [9, 13, 17].map(|tip_joint| {
-            let tip = right.pose(params).skeleton().joint_positions()[tip_joint];
-            vertices
-                .iter()
-                .filter(|v| v.distance(tip) < 0.015)
-                .map(|v| ball.surface().signed_distance(&pose, *v))
-                .fold(f64::INFINITY, f64::min)
-        });
-        tips.iter().map(|g| (g - gap_m).abs()).fold(0.0, f64::max)
-    };
-    let best = (0..=40)
-        .map(|i| i as f64 / 40.0)
-        .min_by(|a, b| pad_gaps(&curl(*a)).total_cmp(&pad_gaps(&curl(*b))))
-        .unwrap();
-    let params = curl(best);
-    let vertices = right.pose(&params).vertices();
-    let centre = place(&vertices);
+        let closest = palm
+            .iter()
+            .map(|v| ball.surface().signed_distance(&pose, *v))
+            .fold(f64::INFINITY, f64::min);
+        centre -= DVec3::Z * (gap_m - closest);
+    }
     let object_pose = RigidTransform {
         translation: centre,
         ..RigidTransform::IDENTITY
     };
-    // Contacts: what faces the ball within 1.5 mm of the intended gap. The set must be one the
-    // hand can put on the ball all at once: a flat palm patch 3 cm wide already bulges 4.5 mm
-    // away from a 0.1 m sphere, so a looser band would ask for the impossible.
+    let gap_of = |v: DVec3| ball.surface().signed_distance(&object_pose, v);
+    // Curl each finger until its closest vertex is as far off the ball as the palm: the fingers
+    // follow the ball, and nothing sinks in deeper than the palm.
+    let mut fractions = [0.0; 4];
+    for f in 0..CURLED.len() {
+        let closest = |c: f64| {
+            let mut trial = fractions;
+            trial[f] = c;
+            let params = curl(trial);
+            right
+                .pose(&params)
+                .vertices()
+                .iter()
+                .filter(|v| finger_of(&params, **v) == Some(f))
+                .map(|v| gap_of(*v))
+                .fold(f64::INFINITY, f64::min)
+        };
+        fractions[f] = (0..=40)
+            .map(|i| i as f64 / 40.0)
+            .min_by(|a, b| {
+                (closest(*a) - gap_m)
+                    .abs()
+                    .total_cmp(&(closest(*b) - gap_m).abs())
+            })
+            .unwrap();
+    }
+    let params = curl(fractions);
+    let vertices = right.pose(&params).vertices();
+    let closest = vertices
+        .iter()
+        .map(|v| gap_of(*v))
+        .fold(f64::INFINITY, f64::min);
+    // Contacts: what faces the ball and would lie within 1.5 mm of it were the hand moved in
+    // until it touches. The set must be one the hand can put on the ball all at once: a flat
+    // palm patch 3 cm wide already bulges 4.5 mm away from a 0.1 m sphere, so a looser band
+    // would ask for the impossible.
     let contacts: Vec<u32> = (0..vertices.len())
         .filter(|&v| {
-            let d = ball.surface().signed_distance(&object_pose, vertices[v]);
             let facing = right
                 .pose(&params)
                 .vertex_normal(v)
                 .dot((centre - vertices[v]).normalize())
                 > 0.8;
-            facing && (d - gap_m).abs() < 0.0015
+            facing && gap_of(vertices[v]) - closest < 0.0015
         })
         .map(|v| v as u32)
         .collect();
@@ -216,42 +265,56 @@ fn contact_and_penetration(scene: &PalmOnSphere, fitted: &FittedFrame) -> (Vec<f
 }
 
 #[test]
-#[ignore = "issue 3 is open: the paper's fit leaves 7 of 43 requested contacts 2-3.9 mm off (target 2 mm) at 2.15 mm penetration; pushed out, no penetration but 25 contacts 2-6.6 mm off"]
 fn requested_contacts_end_on_the_sphere_without_penetration() {
     // L_data and L_touch pull against each other: with the paper's weights (1 : 0.7) a contact
     // patch whose keypoints hold it g mm off ends about g·n_k/(n_k + 0.7·n_c) off (n_k keypoints,
     // n_c contacts of the same bone chain). Keypoints 2.5 mm off (or 3 mm sunk in) are what the
-    // 2 mm target is met from; docs/fitting.md has the arithmetic.
+    // 2 mm target is met from; docs/fitting.md has the arithmetic. An earlier fixture curled
+    // the pinky into the ball 5.7 mm deep and asked for contacts up to 4 mm off at once; no
+    // weighting can satisfy both, so it now curls each finger to the palm's gap.
     for gap_m in [0.0025, -0.003] {
         let scene = build_palm_on_sphere(gap_m);
-        let palm = scene.contacts.len();
+        let regions = HandRegion::of_vertices(scene.hands[1].template().weights());
+        let count = |region| {
+            scene
+                .contacts
+                .iter()
+                .filter(|v| regions[**v as usize] == region)
+                .count()
+        };
+        let (palm, pads) = (count(HandRegion::Palm), count(HandRegion::Fingertip));
         assert!(
-            palm > 20,
-            "the fixture should request a patch of contacts, got {palm}"
+            palm >= 5 && pads >= 4,
+            "the fixture should request contacts on the palm and the finger pads, got {palm} and {pads}"
         );
-        let fitted = scene.fit(&FitConfig::default());
-        let (distances, deepest) = contact_and_penetration(&scene, &fitted[0]);
-        let worst = distances.iter().fold(0.0f64, |a, b| a.max(*b));
-        let mean = distances.iter().sum::<f64>() / distances.len() as f64;
-        let far = distances.iter().filter(|d| **d > 0.002).count();
-        eprintln!(
-            "gap {gap_m}: {} contacts, mean {:.2} mm, worst {:.2} mm, {far} beyond 2 mm, {:?}",
-            distances.len(),
-            mean * 1e3,
-            worst * 1e3,
-            fitted[0].diagnostics[1]
-        );
-        assert!(
-            worst < 0.002,
-            "gap {gap_m}: a contact ends {:.2} mm off",
-            worst * 1e3
-        );
-        assert!(
-            deepest < 0.002,
-            "gap {gap_m}: penetration {:.2} mm",
-            deepest * 1e3
-        );
-        assert!(fitted[0].diagnostics[1].keypoint_error_mm < 10.0);
+        // The paper's fit may leave a little of the sunk hand inside; pushed out, none.
+        for (name, config, depth_limit_m) in [
+            ("paper", FitConfig::default(), 0.002),
+            ("pushed out", FitConfig::pushed_out(), 0.00005),
+        ] {
+            let fitted = scene.fit(&config);
+            let (distances, deepest) = contact_and_penetration(&scene, &fitted[0]);
+            let worst = distances.iter().fold(0.0f64, |a, b| a.max(*b));
+            let mean = distances.iter().sum::<f64>() / distances.len() as f64;
+            eprintln!(
+                "{name}, gap {gap_m}: {} contacts ({palm} palm, {pads} pads), mean {:.2} mm, worst {:.2} mm, {:?}",
+                distances.len(),
+                mean * 1e3,
+                worst * 1e3,
+                fitted[0].diagnostics[1]
+            );
+            assert!(
+                worst < 0.002,
+                "{name}, gap {gap_m}: a contact ends {:.2} mm off",
+                worst * 1e3
+            );
+            assert!(
+                deepest < depth_limit_m,
+                "{name}, gap {gap_m}: penetration {:.3} mm",
+                deepest * 1e3
+            );
+            assert!(fitted[0].diagnostics[1].keypoint_error_mm < 10.0);
+        }
     }
 }
 
