@@ -52,25 +52,28 @@ fn as_product(conv: &Conv1d, x: Tensor<3>, (left, right): (usize, usize)) -> Ten
     // Every tap reads `stride · frames_out` frames from its offset and keeps each stride-th;
     // the zeros added past the end are never kept.
     let span = stride * frames_out;
-    let x = x.pad(
-        [(left, right + (k - 1 + span).saturating_sub(padded_frames))],
-        PadMode::Constant(0.0),
-    ); // [batch, C_in, ≥ k − 1 + span]
+    // Channels first, so that the taps stack into the column matrix without a transpose of
+    // the k-times larger result; the padding's copy does the transpose.
+    let x = x
+        .swap_dims(0, 1) // [C_in, batch, frames]
+        .pad(
+            [(left, right + (k - 1 + span).saturating_sub(padded_frames))],
+            PadMode::Constant(0.0),
+        ); // [C_in, batch, ≥ k − 1 + span]
     let taps: Vec<Tensor<3>> = (0..k)
         .map(|tap| {
-            let shifted = x.clone().narrow(2, tap, span); // [batch, C_in, span]
+            let shifted = x.clone().narrow(2, tap, span); // [C_in, batch, span]
             if stride == 1 {
                 shifted
             } else {
                 shifted
-                    .reshape([batch, channels_in, frames_out, stride])
+                    .reshape([channels_in, batch, frames_out, stride])
                     .narrow(3, 0, 1)
-                    .reshape([batch, channels_in, frames_out]) // [batch, C_in, frames_out]
+                    .reshape([channels_in, batch, frames_out]) // [C_in, batch, frames_out]
             }
         })
         .collect();
-    let columns = Tensor::cat(taps, 1) // [batch, k·C_in, frames_out], row tap·C_in + c
-        .swap_dims(0, 1) // [k·C_in, batch, frames_out]
+    let columns = Tensor::cat(taps, 0) // [k·C_in, batch, frames_out], row tap·C_in + c
         .reshape([k * channels_in, batch * frames_out]);
     let channels_out = conv.weight.dims()[0];
     let weight = conv
