@@ -14,7 +14,9 @@ use macs::core::action::Action;
 use macs::core::burn::tensor::{Device, Tensor, TensorData};
 use macs::core::data::Clip;
 use macs::core::diffusion::Sampler;
-use macs::core::metrics::{DiversityOptions, Spread, Variety, heavier_choice_percent, variety};
+use macs::core::metrics::{
+    BoneLengths, DiversityOptions, Spread, Variety, heavier_choice_percent, variety,
+};
 use macs::core::nets::{
     BaselineGenerator, FrameKeypoints, HandGenerator, KEYPOINT_CHANNELS, MotionRequest,
     Recognition, Recognizer, RecognizerConfig, RecognizerInput, TrajGenerator, action_accuracy,
@@ -46,6 +48,10 @@ pub struct VarietyRow {
     pub hand_action_accuracy_percent: Option<f64>,
     /// The same for the trajectory recogniser, %.
     pub trajectory_action_accuracy_percent: f64,
+    /// Largest deviation of a bone's mean length from ground truth's, mm (`None` for GT
+    /// itself and for a baseline without its hand half): diversity can also come from
+    /// implausible hands, and this shows which.
+    pub bone_mean_deviation_mm: Option<f64>,
 }
 
 /// The mass probe's result.
@@ -238,6 +244,10 @@ pub fn evaluate(
     let radius_m = truth.first().map_or(0.1, Clip::object_radius_m);
     let truth_refs: Vec<&Clip> = truth.iter().collect();
     let truth_actions: Vec<Action> = truth.iter().map(Clip::action).collect();
+    let mut truth_bones = BoneLengths::new();
+    for clip in truth {
+        truth_bones.add_sequence(clip.keypoints())?;
+    }
     let mut rows = Vec::new();
     {
         let (hands, labels) = recognise_clips(&judges.hands, &truth_refs, &device)?;
@@ -270,13 +280,22 @@ pub fn evaluate(
             .transpose()?;
         let trajectory = recognise_generated(&judges.trajectory, &generated, radius_m, &device)?;
         let labels = label_tensor(&generated.requests, &device)?;
-        rows.push(row(
+        let mut generated_row = row(
             name,
             (hands, trajectory),
             &actions,
             labels,
             &settings.options,
-        )?);
+        )?;
+        if let Some(keypoints) = &generated.keypoints {
+            let mut bones = BoneLengths::new();
+            for frame in keypoints.iter().flatten() {
+                bones.add_frame(frame.as_flattened())?;
+            }
+            generated_row.bone_mean_deviation_mm =
+                Some(bones.deviation_from(&truth_bones)?.max_mean_mm);
+        }
+        rows.push(generated_row);
     }
     let probe = mass_probe(&judges, &sources[0].1, truth, radius_m, settings, &device)?;
     Ok(VarietyReport {
@@ -308,6 +327,7 @@ fn row(
         trajectory: variety(&feature_rows(trajectory.features)?, actions, options)?,
         hand_action_accuracy_percent: hand_accuracy,
         trajectory_action_accuracy_percent: 100.0 * trajectory_accuracy,
+        bone_mean_deviation_mm: None,
     })
 }
 
@@ -432,13 +452,14 @@ pub fn markdown(report: &VarietyReport) -> String {
         "Features of recognisers trained on ground truth only (`macs train recognizers`); S_d = {}, \
          S_l = {}, mean ± 95 % interval over {} draws. Values are in the recognisers' feature units, \
          so only the ratios to GT compare with the paper's (its numbers, from its own network, are \
-         in brackets).\n",
+         in brackets). The last column is the largest deviation of a bone's mean length from \
+         ground truth's: diversity that comes from implausible hands shows there.\n",
         o.diversity_pairs, o.multimodality_pairs, o.repeats
     );
     text.push_str(
         "| | motions | hand diversity ↑ | hand multimodality ↑ | trajectory diversity ↑ \
-         | trajectory multimodality ↑ | action recognised (hands / trajectory) |\n\
-         |---|---|---|---|---|---|---|\n",
+         | trajectory multimodality ↑ | action recognised (hands / trajectory) | bone length off (mm) ↓ |\n\
+         |---|---|---|---|---|---|---|---|\n",
     );
     let gt = report.rows.first();
     for r in &report.rows {
@@ -458,9 +479,12 @@ pub fn markdown(report: &VarietyReport) -> String {
         let hand_accuracy = r
             .hand_action_accuracy_percent
             .map_or_else(|| "–".to_owned(), |a| format!("{a:.0} %"));
+        let bones = r
+            .bone_mean_deviation_mm
+            .map_or_else(|| "–".to_owned(), |mm| format!("{mm:.1}"));
         let _ = writeln!(
             text,
-            "| {} | {} | {} | {} | {} | {} | {hand_accuracy} / {:.0} % |",
+            "| {} | {} | {} | {} | {} | {} | {hand_accuracy} / {:.0} % | {bones} |",
             r.source,
             r.motions,
             cell(
