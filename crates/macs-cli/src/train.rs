@@ -81,8 +81,10 @@ impl Network {
                 batch_size: 32,
                 learning_rate: 5e-4,
             },
+            // The shipped HandDiff's steps, so that every default is a shipped network's
+            // setting (assets/weights/README.md).
             Network::Hand => Defaults {
-                steps: 2500,
+                steps: 1500,
                 batch_size: 32,
                 learning_rate: 5e-4,
             },
