@@ -160,23 +160,33 @@ impl WideNode {
     };
 
     /// Per lane, the squared distance from `point` to the box, computed in `f64` on the exact
-    /// widened corners (see the module docs for why this never prunes the true answer), and
-    /// the squared distance to the box's centre (the tie-break of [`visiting_order`]);
+    /// widened corners (see the module docs for why this never prunes the true answer);
     /// infinite for unused lanes.
     #[inline]
-    fn distances_squared(&self, point: DVec3) -> ([f64; WIDTH], [f64; WIDTH]) {
+    fn bounds_squared(&self, point: DVec3) -> [f64; WIDTH] {
         let mut bound = [0.0f64; WIDTH];
-        let mut centre = [0.0f64; WIDTH];
         for ((min, max), p) in self.min.iter().zip(&self.max).zip(point.to_array()) {
             for lane in 0..WIDTH {
                 let (lo, hi) = (f64::from(min[lane]), f64::from(max[lane]));
                 let d = (lo - p).max(p - hi).max(0.0);
                 bound[lane] += d * d;
-                let c = 0.5 * (lo + hi) - p;
+            }
+        }
+        bound
+    }
+
+    /// Per lane, the squared distance from `point` to the box's centre: the tie-break of
+    /// [`visiting_order`].
+    #[inline]
+    fn centres_squared(&self, point: DVec3) -> [f64; WIDTH] {
+        let mut centre = [0.0f64; WIDTH];
+        for ((min, max), p) in self.min.iter().zip(&self.max).zip(point.to_array()) {
+            for lane in 0..WIDTH {
+                let c = 0.5 * (f64::from(min[lane]) + f64::from(max[lane])) - p;
                 centre[lane] += c * c;
             }
         }
-        (bound, centre)
+        centre
     }
 
     fn lane_box(&self, lane: usize) -> Aabb {
@@ -368,7 +378,15 @@ impl Bvh {
                 }
                 Child::Inner(index) => {
                     let node = &self.nodes[index as usize];
-                    let (bounds, centres) = node.distances_squared(point);
+                    let bounds = node.bounds_squared(point);
+                    // The centres only order boxes of equal bound, which are rare away from
+                    // the root (where the point is inside several); elsewhere they are not
+                    // needed, and not computed.
+                    let centres = if has_finite_tie(&bounds) {
+                        node.centres_squared(point)
+                    } else {
+                        [0.0; WIDTH]
+                    };
                     for lane in visiting_order(&bounds, &centres).into_iter().rev() {
                         if bounds[lane] <= best.distance_squared && node.is_used(lane) {
                             stack.push(Pending {
@@ -399,7 +417,7 @@ impl Bvh {
             return found;
         }
         self.visit(
-            |node| node.distances_squared(point).0.map(|d| d <= limit),
+            |node| node.bounds_squared(point).map(|d| d <= limit),
             |id| {
                 let d = distance_squared(id);
                 if d <= limit {
@@ -465,6 +483,12 @@ fn visiting_order(bounds: &[f64; WIDTH], centres: &[f64; WIDTH]) -> [usize; WIDT
         }
     }
     order
+}
+
+/// Whether two lanes have the same finite bound (unused lanes, all infinite, never count).
+#[inline]
+fn has_finite_tie(bounds: &[f64; WIDTH]) -> bool {
+    (0..WIDTH).any(|a| bounds[a].is_finite() && (a + 1..WIDTH).any(|b| bounds[a] == bounds[b]))
 }
 
 /// Collapses obvhs's binary tree (root 0, the children of an inner node at `first_index`
