@@ -15,7 +15,8 @@ use macs::core::burn::tensor::{Device, Tensor, TensorData};
 use macs::core::data::Clip;
 use macs::core::diffusion::Sampler;
 use macs::core::metrics::{
-    BoneLengths, DiversityOptions, Spread, Variety, heavier_choice_percent, variety,
+    AccelerationPool, BoneLengths, DiversityOptions, KeypointFrame, Spread, Variety,
+    heavier_choice_percent, variety,
 };
 use macs::core::nets::{
     BaselineGenerator, FrameKeypoints, HandGenerator, KEYPOINT_CHANNELS, MotionRequest,
@@ -52,6 +53,9 @@ pub struct VarietyRow {
     /// itself and for a baseline without its hand half): diversity can also come from
     /// implausible hands, and this shows which.
     pub bone_mean_deviation_mm: Option<f64>,
+    /// acc. dist of the object-relative hand keypoints against ground truth's, m/s² (`None`
+    /// as for the bones): spread that comes from jitter shows here.
+    pub hand_acc_dist_m_s2: Option<f64>,
 }
 
 /// The mass probe's result.
@@ -244,9 +248,11 @@ pub fn evaluate(
     let radius_m = truth.first().map_or(0.1, Clip::object_radius_m);
     let truth_refs: Vec<&Clip> = truth.iter().collect();
     let truth_actions: Vec<Action> = truth.iter().map(Clip::action).collect();
-    let mut truth_bones = BoneLengths::new();
+    let fps = truth.first().map_or(30.0, Clip::fps);
+    let (mut truth_bones, mut truth_accelerations) = (BoneLengths::new(), AccelerationPool::new());
     for clip in truth {
         truth_bones.add_sequence(clip.keypoints())?;
+        truth_accelerations.add_clip(clip, KeypointFrame::ObjectRelative);
     }
     let mut rows = Vec::new();
     {
@@ -288,12 +294,17 @@ pub fn evaluate(
             &settings.options,
         )?;
         if let Some(keypoints) = &generated.keypoints {
-            let mut bones = BoneLengths::new();
-            for frame in keypoints.iter().flatten() {
-                bones.add_frame(frame.as_flattened())?;
+            let (mut bones, mut accelerations) = (BoneLengths::new(), AccelerationPool::new());
+            for (track, points) in generated.tracks.iter().zip(keypoints) {
+                for frame in points {
+                    bones.add_frame(frame.as_flattened())?;
+                }
+                accelerations.add_keypoint_tracks(object_relative(track, points).view(), fps)?;
             }
             generated_row.bone_mean_deviation_mm =
                 Some(bones.deviation_from(&truth_bones)?.max_mean_mm);
+            generated_row.hand_acc_dist_m_s2 =
+                Some(accelerations.hand_distance(&truth_accelerations)?);
         }
         rows.push(generated_row);
     }
@@ -328,6 +339,7 @@ fn row(
         hand_action_accuracy_percent: hand_accuracy,
         trajectory_action_accuracy_percent: 100.0 * trajectory_accuracy,
         bone_mean_deviation_mm: None,
+        hand_acc_dist_m_s2: None,
     })
 }
 
@@ -452,14 +464,15 @@ pub fn markdown(report: &VarietyReport) -> String {
         "Features of recognisers trained on ground truth only (`macs train recognizers`); S_d = {}, \
          S_l = {}, mean ± 95 % interval over {} draws. Values are in the recognisers' feature units, \
          so only the ratios to GT compare with the paper's (its numbers, from its own network, are \
-         in brackets). The last column is the largest deviation of a bone's mean length from \
-         ground truth's: diversity that comes from implausible hands shows there.\n",
+         in brackets). The last two columns are the largest deviation of a bone's mean length \
+         from ground truth's and the acc. dist of the object-relative hand keypoints (Table 3's \
+         measure): diversity that comes from implausible or jittering hands shows there.\n",
         o.diversity_pairs, o.multimodality_pairs, o.repeats
     );
     text.push_str(
         "| | motions | hand diversity ↑ | hand multimodality ↑ | trajectory diversity ↑ \
-         | trajectory multimodality ↑ | action recognised (hands / trajectory) | bone length off (mm) ↓ |\n\
-         |---|---|---|---|---|---|---|---|\n",
+         | trajectory multimodality ↑ | action recognised (hands / trajectory) | bone length off (mm) ↓ | hand acc. dist (m/s²) ↓ |\n\
+         |---|---|---|---|---|---|---|---|---|\n",
     );
     let gt = report.rows.first();
     for r in &report.rows {
@@ -479,12 +492,14 @@ pub fn markdown(report: &VarietyReport) -> String {
         let hand_accuracy = r
             .hand_action_accuracy_percent
             .map_or_else(|| "–".to_owned(), |a| format!("{a:.0} %"));
-        let bones = r
-            .bone_mean_deviation_mm
-            .map_or_else(|| "–".to_owned(), |mm| format!("{mm:.1}"));
+        let figure = |v: Option<f64>, digits: usize| {
+            v.map_or_else(|| "–".to_owned(), |v| format!("{v:.digits$}"))
+        };
+        let bones = figure(r.bone_mean_deviation_mm, 1);
+        let jitter = figure(r.hand_acc_dist_m_s2, 2);
         let _ = writeln!(
             text,
-            "| {} | {} | {} | {} | {} | {} | {hand_accuracy} / {:.0} % | {bones} |",
+            "| {} | {} | {} | {} | {} | {} | {hand_accuracy} / {:.0} % | {bones} | {jitter} |",
             r.source,
             r.motions,
             cell(
