@@ -74,8 +74,8 @@ impl Network {
     fn defaults(self) -> Defaults {
         match self {
             // A baseline gets the training of the diffusion model it stands in for.
-            Network::Baseline(_, BaselineTarget::Trajectory) => Network::Traj.defaults(),
-            Network::Baseline(_, BaselineTarget::Hands) => Network::Hand.defaults(),
+            Network::Baseline(_, Trajectory) => Network::Traj.defaults(),
+            Network::Baseline(_, Hands) => Network::Hand.defaults(),
             Network::Traj => Defaults {
                 steps: 4000,
                 batch_size: 32,
@@ -220,8 +220,8 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
                 // The generator has the width and the λ_geo schedule of the diffusion model
                 // it replaces, unless --baseline-width says otherwise.
                 let (width, steps) = match target {
-                    BaselineTarget::Trajectory => (64, 300),
-                    BaselineTarget::Hands => (128, 150),
+                    Trajectory => (64, 300),
+                    Hands => (128, 150),
                 };
                 let width = args.baseline_width.unwrap_or(width);
                 let config = BaselineConfig::new(

@@ -130,23 +130,30 @@ fn build_palm_on_sphere(gap_m: f64) -> PalmOnSphere {
     };
     let flat = right.pose(&curl([0.0; 4])).vertices();
     let mut centre = palm_centre(&flat) - DVec3::Z * (radius + gap_m);
-    // A finger's vertices: those nearest to its joints past the knuckle.
-    let finger_of = |params: &HandParams, v: DVec3| {
+    // Every vertex of the hand posed by `params`, with the finger (index into CURLED) it
+    // belongs to: the one with the nearest joint past the knuckle, if any.
+    let with_fingers = |params: &HandParams| -> Vec<(DVec3, Option<usize>)> {
         let posed = right.pose(params);
         let joints = posed.skeleton().joint_positions();
-        let nearest = (0..joints.len())
-            .min_by(|a, b| joints[*a].distance(v).total_cmp(&joints[*b].distance(v)))
-            .unwrap();
-        CURLED
-            .iter()
-            .position(|(finger, _)| finger.joints()[2..].iter().any(|j| *j as usize == nearest))
+        posed
+            .vertices()
+            .into_iter()
+            .map(|v| {
+                let nearest = (0..joints.len())
+                    .min_by(|a, b| joints[*a].distance(v).total_cmp(&joints[*b].distance(v)))
+                    .unwrap();
+                let finger = CURLED.iter().position(|(finger, _)| {
+                    finger.joints()[2..].iter().any(|j| *j as usize == nearest)
+                });
+                (v, finger)
+            })
+            .collect()
     };
     // Lower the ball until no vertex of the flat hand's palm and thumb comes closer than the gap
     // (the palm is not flat; its heel reaches below the centre).
-    let palm: Vec<DVec3> = flat
-        .iter()
-        .filter(|v| finger_of(&curl([0.0; 4]), **v).is_none())
-        .copied()
+    let palm: Vec<DVec3> = with_fingers(&curl([0.0; 4]))
+        .into_iter()
+        .filter_map(|(v, finger)| finger.is_none().then_some(v))
         .collect();
     for _ in 0..3 {
         let pose = RigidTransform {
@@ -171,26 +178,24 @@ fn build_palm_on_sphere(gap_m: f64) -> PalmOnSphere {
         let closest = |c: f64| {
             let mut trial = fractions;
             trial[f] = c;
-            let params = curl(trial);
-            right
-                .pose(&params)
-                .vertices()
-                .iter()
-                .filter(|v| finger_of(&params, **v) == Some(f))
-                .map(|v| gap_of(*v))
+            with_fingers(&curl(trial))
+                .into_iter()
+                .filter(|(_, finger)| *finger == Some(f))
+                .map(|(v, _)| gap_of(v))
                 .fold(f64::INFINITY, f64::min)
         };
         fractions[f] = (0..=40)
-            .map(|i| i as f64 / 40.0)
-            .min_by(|a, b| {
-                (closest(*a) - gap_m)
-                    .abs()
-                    .total_cmp(&(closest(*b) - gap_m).abs())
+            .map(|i| {
+                let c = i as f64 / 40.0;
+                (c, (closest(c) - gap_m).abs())
             })
-            .unwrap();
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .unwrap()
+            .0;
     }
     let params = curl(fractions);
-    let vertices = right.pose(&params).vertices();
+    let posed = right.pose(&params);
+    let vertices = posed.vertices();
     let closest = vertices
         .iter()
         .map(|v| gap_of(*v))
@@ -201,8 +206,7 @@ fn build_palm_on_sphere(gap_m: f64) -> PalmOnSphere {
     // would ask for the impossible.
     let contacts: Vec<u32> = (0..vertices.len())
         .filter(|&v| {
-            let facing = right
-                .pose(&params)
+            let facing = posed
                 .vertex_normal(v)
                 .dot((centre - vertices[v]).normalize())
                 > 0.8;
