@@ -4,7 +4,7 @@ use std::path::Path;
 use std::sync::Arc;
 
 use anyhow::{Context, bail};
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::ProgressBar;
 use macs::core::data::Dataset;
 use macs::core::hand::HandTemplate;
 use macs::fit::capture::stats::{ClipStats, MassStats, TRENDS, by_mass, clip_stats};
@@ -58,12 +58,7 @@ fn generate(args: &CaptureArgs, out: &Path) -> anyhow::Result<()> {
         );
     }
     let total = config.jobs().len();
-    let bar = ProgressBar::new(total as u64);
-    bar.set_style(
-        ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} clips, ETA {eta}")
-            .context("progress bar template")?
-            .progress_chars("=> "),
-    );
+    let bar = crate::progress::bar(total, "clips")?;
     let generator = std::env::args().collect::<Vec<_>>().join(" ");
     let started = std::time::Instant::now();
     let manifest = capture_dataset(&config, out, &generator, &|done, _| {

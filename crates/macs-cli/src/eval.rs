@@ -10,18 +10,17 @@
 
 use anyhow::Context;
 use macs::SamplerChoice;
-use macs::core::action::Action;
 use macs::core::data::{Clip, Split};
 use macs::core::diffusion::{DdimOptions, Sampler};
 use macs::core::export::write_atomic;
 use macs::core::metrics::{DiversityOptions, group_by_mass};
-use macs::core::nets::MotionRequest;
 use serde::Serialize;
 
 use crate::args::{EvalArgs, SamplerArg, TableArg};
 use crate::clips::load_clips;
 use crate::eval_cascade::{self, CascadeRow};
 use crate::eval_hand_terms::{self, HandTerms};
+use crate::eval_motions::OurMotions;
 use crate::eval_plausibility::{self, PlausibilityRow};
 use crate::eval_plots;
 use crate::eval_timing::{self, TimingRow};
@@ -63,9 +62,25 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     let wants = |table: TableArg| args.tables.contains(&table);
     let weights = &args.weights;
 
-    let trajectories = wants(TableArg::Traj)
-        .then(|| eval_traj::evaluate(&truth, &masses, weights, (samples, args.seed, sampler)))
-        .transpose()?;
+    let ours = timed(
+        "synthesizing our motions",
+        [
+            TableArg::Traj,
+            TableArg::Cascade,
+            TableArg::Variety,
+            TableArg::Plausibility,
+            TableArg::Hands,
+        ]
+        .into_iter()
+        .any(wants),
+        || OurMotions::synthesize(weights, &masses, (samples, args.seed, choice)),
+    )?;
+    let ours = ours.as_ref();
+    let ours_for = |table: TableArg| ours.filter(|_| wants(table));
+    let trajectories = timed("Table 4", ours_for(TableArg::Traj).is_some(), || {
+        let ours = ours.context("our motions")?;
+        eval_traj::evaluate(&truth, &masses, ours, weights, (args.seed, sampler))
+    })?;
     if let Some(dir) = &args.plots {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
@@ -73,8 +88,8 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     if let (Some((_, pools)), Some(path)) = (&trajectories, plot("accelerations.png")) {
         eval_plots::plot_accelerations(pools, &path)?;
     }
-    let cascade = wants(TableArg::Cascade)
-        .then(|| eval_cascade::evaluate(&truth, &masses, weights, (samples, args.seed, choice)))
+    let cascade = ours_for(TableArg::Cascade)
+        .map(|ours| eval_cascade::evaluate(&truth, &masses, ours))
         .transpose()?;
     if let Some(cascade) = &cascade {
         if let Some(path) = plot("contacts.png") {
@@ -84,8 +99,10 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
             eval_plots::plot_frames(&cascade.examples, &path)?;
         }
     }
-    let variety = wants(TableArg::Variety)
-        .then(|| {
+    let variety = timed(
+        "Table 1 and the mass probe",
+        ours_for(TableArg::Variety).is_some(),
+        || {
             let settings = VarietySettings {
                 weights,
                 samples,
@@ -93,18 +110,21 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
                 sampler,
                 options: diversity_options(args.quick),
             };
-            eval_variety::evaluate(&truth, &masses, &settings)
-        })
-        .transpose()?;
-    let plausibility = wants(TableArg::Plausibility)
-        .then(|| eval_plausibility::evaluate(&masses, weights, (samples, args.seed, choice)))
-        .transpose()?;
-    let hand_terms = wants(TableArg::Hands)
-        .then(|| eval_hand_terms::evaluate(&truth, &masses, weights, (samples, args.seed, sampler)))
-        .transpose()?;
-    let timing = wants(TableArg::Timing)
-        .then(|| eval_timing::evaluate(&truth, &masses, weights))
-        .transpose()?;
+            eval_variety::evaluate(&truth, ours.context("our motions")?, &settings)
+        },
+    )?;
+    let plausibility = timed(
+        "Table 2",
+        ours_for(TableArg::Plausibility).is_some(),
+        || eval_plausibility::evaluate(ours.context("our motions")?, weights, args.seed),
+    )?;
+    let hand_terms = timed("Table 3", ours_for(TableArg::Hands).is_some(), || {
+        let ours = ours.context("our motions")?;
+        eval_hand_terms::evaluate(&truth, &masses, ours, weights, (args.seed, sampler))
+    })?;
+    let timing = timed("Table 5", wants(TableArg::Timing), || {
+        eval_timing::evaluate(&truth, &masses, weights)
+    })?;
     let report = Report {
         data: args.data.display().to_string(),
         weights: weights.display().to_string(),
@@ -113,9 +133,7 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         samples_per_condition: samples,
         quick: args.quick,
         trajectories: trajectories.map(|(rows, _)| rows),
-        cascade_networks: cascade
-            .as_ref()
-            .map_or_else(Vec::new, |c| c.sources.clone()),
+        cascade_networks: ours.map_or_else(Vec::new, |o| o.sources.clone()),
         cascade: cascade.as_ref().map(|c| c.rows.clone()),
         variety,
         plausibility,
@@ -131,6 +149,22 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         write_atomic(path, &serde_json::to_vec_pretty(&report)?, true)?;
     }
     Ok(())
+}
+
+/// Runs `table` when it is `wanted`, saying on stderr how long it took: a full evaluation runs
+/// for most of an hour, and whoever waits wants to know where it goes.
+fn timed<T>(
+    name: &str,
+    wanted: bool,
+    table: impl FnOnce() -> anyhow::Result<T>,
+) -> anyhow::Result<Option<T>> {
+    if !wanted {
+        return Ok(None);
+    }
+    let start = std::time::Instant::now();
+    let value = table()?;
+    eprintln!("{name}: {:.0} s", start.elapsed().as_secs_f64());
+    Ok(Some(value))
 }
 
 /// Action2Motion's draw sizes, or small ones for `--quick` (a handful of motions).
@@ -177,20 +211,4 @@ fn markdown(report: &Report) -> String {
         text.push_str(&eval_timing::markdown(rows));
     }
     text
-}
-
-/// `samples` requests for every mass of `masses` and every action, mass-major.
-pub fn condition_grid(masses: &[f64], samples: usize) -> Vec<MotionRequest> {
-    masses
-        .iter()
-        .flat_map(|&mass_kg| {
-            Action::ALL.into_iter().flat_map(move |action| {
-                let request = MotionRequest {
-                    mass_kg,
-                    action: Some(action),
-                };
-                std::iter::repeat_n(request, samples)
-            })
-        })
-        .collect()
 }

@@ -3,11 +3,9 @@
 //! the paper's m_col, m_dist, m_touch) and the object's peak acceleration.
 
 use std::fmt::Write as _;
-use std::path::Path;
 
-use anyhow::Context;
+use macs::Motion;
 use macs::core::action::Action;
-use macs::core::burn::tensor::Device;
 use macs::core::data::Clip;
 use macs::core::glam::DVec3;
 use macs::core::hand::HandRegion;
@@ -15,13 +13,11 @@ use macs::core::metrics::{
     AccelerationPool, BoneLengths, KeypointFrame, ObjectMotion, PlausibilityTally, RegionContacts,
     counts_for_touch,
 };
-use macs::core::nets::{ContactPredictor, HandGenerator, RatioNet, TrajGenerator};
-use macs::{Motion, Pipeline, Request, SamplerChoice};
 use ndarray::Array3;
 use serde::Serialize;
 
 use crate::eval_hand_terms::object_relative;
-use crate::network_files::read_network;
+use crate::eval_motions::OurMotions;
 
 /// One training mass of the cascade table.
 #[derive(Debug, Clone, Serialize)]
@@ -45,73 +41,47 @@ pub struct CascadeRow {
 }
 
 /// What the cascade evaluation measured, and what the plots draw from it.
-pub struct Cascade {
+pub struct Cascade<'a> {
     /// One row per training mass.
     pub rows: Vec<CascadeRow>,
-    /// Which network came from where.
-    pub sources: Vec<String>,
     /// Per training mass, ConNet's mean contact probability of each right-hand vertex over
     /// every frame of every motion.
     pub contact_maps: Vec<(f64, Vec<f32>)>,
     /// One motion per action (the first seed) at the heaviest mass, for the frame plots.
-    pub examples: Vec<Motion>,
+    pub examples: Vec<&'a Motion>,
     /// The right hand's rest vertices and normals, for the contact-map plots.
     pub right_hand: (Vec<DVec3>, Vec<DVec3>),
 }
 
-/// `samples` requests (seeds from `seed`) for every mass of `masses` and every action.
-pub fn request_grid(
-    masses: &[f64],
-    (samples, seed, sampler): (usize, u64, SamplerChoice),
-) -> Vec<Request> {
-    masses
-        .iter()
-        .flat_map(|&mass| {
-            Action::ALL.into_iter().flat_map(move |action| {
-                (0..samples as u64).map(move |k| Request {
-                    seed: seed + k,
-                    sampler,
-                    ..Request::new(mass, action)
-                })
-            })
-        })
-        .collect()
-}
-
-/// Runs the pipeline of `weights` (each network from its folder there, the shipped one where
-/// the folder has none) for every mass of `truth`, every action, `samples` seeds from `seed`.
-pub fn evaluate(
+/// The cascade table of `ours` for every mass of `truth`, with what the plots draw.
+pub fn evaluate<'a>(
     truth: &[Clip],
     masses: &[f64],
-    weights: &Path,
-    settings: (usize, u64, SamplerChoice),
-) -> anyhow::Result<Cascade> {
-    let (pipeline, sources) = load_pipeline(weights)?;
-    let right = &pipeline.hand_models()[1];
+    ours: &'a OurMotions,
+) -> anyhow::Result<Cascade<'a>> {
+    let models = ours.pipeline.hand_models();
+    let right = &models[1];
     let right_hand = (
         right.rest_vertices().to_vec(),
         right.rest_normals().to_vec(),
     );
-    let regions = HandRegion::of_vertices(pipeline.hand_models()[0].template().weights());
+    let regions = HandRegion::of_vertices(models[0].template().weights());
     let (mut rows, mut contact_maps, mut examples) = (Vec::new(), Vec::new(), Vec::new());
     let heaviest = masses.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     for &mass in masses {
-        let requests = request_grid(&[mass], settings);
-        let motions = pipeline
-            .synthesize_all(&requests)
-            .into_iter()
-            .collect::<Result<Vec<Motion>, _>>()
-            .with_context(|| format!("synthesizing at {mass} kg"))?;
+        let motions: Vec<&Motion> = ours.of_mass(mass).collect();
         let clips: Vec<&Clip> = truth.iter().filter(|c| c.mass_kg() == mass).collect();
         rows.push(row(mass, &clips, &motions, &regions)?);
         contact_maps.push((mass, mean_right_contacts(&motions, right_hand.0.len())));
         if mass == heaviest {
-            examples = motions.into_iter().step_by(settings.0.max(1)).collect();
+            // The first seed of each action.
+            for action in Action::ALL {
+                examples.extend(motions.iter().find(|m| m.request.action == action));
+            }
         }
     }
     Ok(Cascade {
         rows,
-        sources,
         contact_maps,
         examples,
         right_hand,
@@ -120,7 +90,7 @@ pub fn evaluate(
 
 /// ConNet's contact probability of each right-hand vertex, averaged over every frame of
 /// `motions`.
-fn mean_right_contacts(motions: &[Motion], vertices: usize) -> Vec<f32> {
+fn mean_right_contacts(motions: &[&Motion], vertices: usize) -> Vec<f32> {
     let mut sum = vec![0.0f64; vertices];
     let mut frames = 0usize;
     for frame in motions.iter().flat_map(|m| &m.contacts) {
@@ -137,7 +107,7 @@ fn mean_right_contacts(motions: &[Motion], vertices: usize) -> Vec<f32> {
 fn row(
     mass_kg: f64,
     truth: &[&Clip],
-    motions: &[Motion],
+    motions: &[&Motion],
     regions: &[HandRegion],
 ) -> anyhow::Result<CascadeRow> {
     let (mut truth_bones, mut our_bones) = (BoneLengths::new(), BoneLengths::new());
@@ -185,36 +155,6 @@ fn row(
 /// frame clips store them in.
 fn object_relative_keypoints(motion: &Motion) -> Array3<f32> {
     object_relative(&motion.object_poses, &motion.keypoints)
-}
-
-/// The pipeline with each network from `dir/<name>/` where it has `weights.bpk`, else the
-/// shipped one; also says which came from where.
-pub fn load_pipeline(dir: &Path) -> anyhow::Result<(Pipeline, Vec<String>)> {
-    let device = Device::flex();
-    let mut sources = Vec::new();
-    let mut files = |name: &str| -> anyhow::Result<Option<(Vec<u8>, Vec<u8>)>> {
-        let files = read_network(dir, name)?;
-        sources.push(match files {
-            Some(_) => format!("{name}: {}", dir.join(name).display()),
-            None => format!("{name}: shipped"),
-        });
-        Ok(files)
-    };
-    let trajectories = match files("traj")? {
-        Some((config, weights)) => TrajGenerator::load(&config, &weights, &device)?,
-        None => macs::weights::trajectory_generator(&device)?,
-    };
-    let hands = match files("hand")? {
-        Some((config, weights)) => HandGenerator::load(&config, &weights, &device)?,
-        None => macs::weights::hand_generator(&device)?,
-    };
-    let contacts = match files("contact")? {
-        Some((config, weights)) => ContactPredictor::load(&config, &weights, &device)?,
-        None => macs::weights::contact_predictor(&device)?,
-    };
-    let timing: RatioNet = macs::weights::ratio_net(&device)?;
-    let pipeline = Pipeline::new(trajectories, hands, contacts, timing, device)?;
-    Ok((pipeline, sources))
 }
 
 /// The cascade table in Markdown.

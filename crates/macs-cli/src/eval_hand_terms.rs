@@ -15,12 +15,12 @@ use macs::core::data::{Clip, TWO_HAND_KEYPOINTS};
 use macs::core::diffusion::Sampler;
 use macs::core::hand::KEYPOINT_COUNT;
 use macs::core::metrics::{AccelerationPool, KeypointFrame};
-use macs::core::nets::{FrameKeypoints, HandGenerator, TrajGenerator};
+use macs::core::nets::{FrameKeypoints, HandGenerator};
 use macs::core::rotation::RigidTransform;
 use ndarray::Array3;
 use serde::Serialize;
 
-use crate::eval::condition_grid;
+use crate::eval_motions::OurMotions;
 use crate::network_files::read_network;
 
 /// One HandDiff variant of Table 3.
@@ -48,26 +48,19 @@ const PAPER_TABLE_3: [(&str, f64); 3] = [
     ("Ours w/o L_acc", 11.2),
 ];
 
-/// Table 3 for the variants `weights` holds (the shipped HandDiff stands in for a missing
-/// `hand/`; the ablations are only measured when trained).
+/// Table 3: the keypoints of `ours`, and those of each ablation `weights` holds (only measured
+/// when trained) sampled along the same trajectories for the same conditions.
 pub fn evaluate(
     truth: &[Clip],
     masses: &[f64],
+    ours: &OurMotions,
     weights: &Path,
-    (samples, seed, sampler): (usize, u64, Sampler),
+    (seed, sampler): (u64, Sampler),
 ) -> anyhow::Result<HandTerms> {
     let device = Device::flex();
-    let trajectories = match read_network(weights, "traj")? {
-        Some((config, bytes)) => TrajGenerator::load(&config, &bytes, &device)?,
-        None => macs::weights::trajectory_generator(&device)?,
-    };
-    let frames = truth.first().map_or(120, Clip::frames);
     let fps = truth.first().map_or(30.0, Clip::fps);
-    let requests = condition_grid(masses, samples);
-    let tracks =
-        trajectories.poses(trajectories.sample(&requests, frames, seed, &sampler, &device)?)?;
-    let views: Vec<&[RigidTransform]> = tracks.iter().map(Vec::as_slice).collect();
-
+    let conditions = ours.conditions();
+    let tracks = ours.tracks();
     let truth_pool = |mass: Option<f64>| {
         let mut pool = AccelerationPool::new();
         for clip in truth
@@ -82,21 +75,10 @@ pub fn evaluate(
     let truth_per_mass: Vec<AccelerationPool> =
         masses.iter().map(|&m| truth_pool(Some(m))).collect();
     let truth_all = truth_pool(None);
-    let mut rows = Vec::new();
-    for (variant, folder) in [
-        ("Ours", "hand"),
-        ("Ours w/o L_vel", "hand_no_vel"),
-        ("Ours w/o L_acc", "hand_no_acc"),
-    ] {
-        let hands = match (read_network(weights, folder)?, folder) {
-            (Some((config, bytes)), _) => HandGenerator::load(&config, &bytes, &device)?,
-            (None, "hand") => macs::weights::hand_generator(&device)?,
-            (None, _) => continue,
-        };
-        let keypoints = hands.sample(&views, &requests, seed ^ 0x4a4d, &sampler, &device)?;
+    let row = |variant: &'static str, keypoints: &[&[FrameKeypoints]]| {
         let pool_of = |mass: Option<f64>| -> anyhow::Result<AccelerationPool> {
             let mut pool = AccelerationPool::new();
-            for ((request, track), points) in requests.iter().zip(&tracks).zip(&keypoints) {
+            for ((request, track), points) in conditions.iter().zip(&tracks).zip(keypoints) {
                 if mass.is_none_or(|m| request.mass_kg == m) {
                     pool.add_keypoint_tracks(object_relative(track, points).view(), fps)?;
                 }
@@ -108,11 +90,29 @@ pub fn evaluate(
             .zip(&truth_per_mass)
             .map(|(&m, truth)| Ok(pool_of(Some(m))?.hand_distance(truth)?))
             .collect::<anyhow::Result<Vec<f64>>>()?;
-        rows.push(HandTermsRow {
+        anyhow::Ok(HandTermsRow {
             variant,
             per_mass_m_s2,
             pooled_m_s2: pool_of(None)?.hand_distance(&truth_all)?,
-        });
+        })
+    };
+    let ours_keypoints: Vec<&[FrameKeypoints]> = ours
+        .motions
+        .iter()
+        .map(|m| m.keypoints.as_slice())
+        .collect();
+    let mut rows = vec![row("Ours", &ours_keypoints)?];
+    for (variant, folder) in [
+        ("Ours w/o L_vel", "hand_no_vel"),
+        ("Ours w/o L_acc", "hand_no_acc"),
+    ] {
+        let Some((config, bytes)) = read_network(weights, folder)? else {
+            continue;
+        };
+        let hands = HandGenerator::load(&config, &bytes, &device)?;
+        let keypoints = hands.sample(&tracks, &conditions, seed ^ 0x4a4d, &sampler, &device)?;
+        let views: Vec<&[FrameKeypoints]> = keypoints.iter().map(Vec::as_slice).collect();
+        rows.push(row(variant, &views)?);
     }
     Ok(HandTerms {
         masses: masses.to_vec(),

@@ -8,15 +8,14 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use anyhow::Context;
+use macs::Motion;
 use macs::core::burn::tensor::Device;
-use macs::core::metrics::{Plausibility, PlausibilityTally, counts_for_touch};
-use macs::core::nets::MotionRequest;
+use macs::core::metrics::{FrameContact, Plausibility, PlausibilityTally, counts_for_touch};
 use macs::fit::{FitConfig, FitWeights};
-use macs::{Motion, SamplerChoice};
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::eval_cascade::{load_pipeline, request_grid};
+use crate::eval_motions::OurMotions;
 use crate::eval_variety::{Generators, baseline_generators};
 
 /// One row of Table 2.
@@ -39,20 +38,31 @@ const PAPER_TABLE_2: [(&str, f64, f64, f64); 5] = [
     ("VAE-GAN", 96.03, 0.058, 2.03),
 ];
 
-/// The fits of Table 2: ours (the paper's), then pushed out of the object to within 0.05 mm
-/// (`FitConfig::pushed_out`), then ours with one term switched off.
-fn fits() -> [(&'static str, FitConfig); 4] {
+/// How many samples per mass and action the pushed-out row refits at most. Its fit costs about
+/// 30 times the paper's per clip (docs/fitting.md): over the full run's 510 clips that row alone
+/// took 28 of a 70-minute evaluation; 120 clips (28 800 hand-frames) measure it as well.
+const PUSHED_OUT_SAMPLES: usize = 4;
+
+/// The fits of Table 2, each with the samples per mass and action it refits at most: ours (the
+/// paper's), then pushed out of the object to within 0.05 mm (`FitConfig::pushed_out`), then
+/// ours with one term switched off.
+fn fits() -> [(&'static str, FitConfig, usize); 4] {
     let full = FitConfig::default();
     let without = |weights: FitWeights| FitConfig { weights, ..full };
     [
-        ("Ours", full),
-        ("Ours, pushed out", FitConfig::pushed_out()),
+        ("Ours", full, usize::MAX),
+        (
+            "Ours, pushed out",
+            FitConfig::pushed_out(),
+            PUSHED_OUT_SAMPLES,
+        ),
         (
             "Ours w/o L_touch",
             without(FitWeights {
                 touch: 0.0,
                 ..full.weights
             }),
+            usize::MAX,
         ),
         (
             "Ours w/o L_col",
@@ -60,37 +70,44 @@ fn fits() -> [(&'static str, FitConfig); 4] {
                 collision: 0.0,
                 ..full.weights
             }),
+            usize::MAX,
         ),
     ]
 }
 
-/// Table 2 for the pipeline of `weights` (missing networks are the shipped ones): `samples`
-/// seeds from `seed` for every mass of `masses` and every action.
+/// Table 2 for `ours` and each fit ablation of it, then the baselines of `weights` (drawn with
+/// `seed`) for the same masses and actions.
 pub fn evaluate(
-    masses: &[f64],
+    ours: &OurMotions,
     weights: &Path,
-    (samples, seed, sampler): (usize, u64, SamplerChoice),
+    seed: u64,
 ) -> anyhow::Result<Vec<PlausibilityRow>> {
-    let (pipeline, _) = load_pipeline(weights)?;
-    let requests = request_grid(masses, (samples, seed, sampler));
+    let pipeline = &ours.pipeline;
     let mut rows = Vec::new();
-    for (method, fit) in fits() {
-        let pipeline = pipeline.clone().with_fit(fit);
-        let motions = pipeline
-            .synthesize_all(&requests)
-            .into_iter()
-            .collect::<Result<Vec<Motion>, _>>()
-            .with_context(|| format!("synthesizing for {method}"))?;
-        rows.push(row(method, &motions)?);
+    for (method, fit, samples) in fits() {
+        let motions = ours.first_samples(samples);
+        let measured = if fit == *pipeline.fit_config() {
+            motions.into_par_iter().map(measure).collect()
+        } else {
+            // The same network samples, fitted again; each refit motion is measured and
+            // dropped at once, as 500 of them with their meshes take gigabytes.
+            let refit = pipeline.clone().with_fit(fit);
+            motions
+                .into_par_iter()
+                .map(|m| {
+                    measure(&refit.complete(
+                        &m.request,
+                        m.object_poses.clone(),
+                        m.keypoints.clone(),
+                    )?)
+                })
+                .collect::<anyhow::Result<Vec<_>>>()
+                .with_context(|| format!("fitting for {method}"))
+        };
+        rows.push(row(method, measured?)?);
     }
     let device = Device::flex();
-    let conditions: Vec<MotionRequest> = requests
-        .iter()
-        .map(|r| MotionRequest {
-            mass_kg: r.mass_kg,
-            action: Some(r.action),
-        })
-        .collect();
+    let conditions = ours.conditions();
     for (method, kind) in [("VAE", "vae"), ("VAE-GAN", "vaegan")] {
         // Table 2 measures fitted hands: a baseline needs its hand half here.
         let Some(generators) =
@@ -102,29 +119,41 @@ pub fn evaluate(
         let Some(keypoints) = generated.keypoints else {
             continue;
         };
-        let motions = requests
+        let measured = ours
+            .motions
             .par_iter()
             .zip(generated.tracks.into_par_iter())
             .zip(keypoints.into_par_iter())
-            .map(|((request, track), keypoints)| pipeline.complete(request, track, keypoints))
-            .collect::<Result<Vec<Motion>, _>>()
+            .map(|((ours, track), keypoints)| {
+                measure(&pipeline.complete(&ours.request, track, keypoints)?)
+            })
+            .collect::<anyhow::Result<Vec<_>>>()
             .with_context(|| format!("fitting the {method} motions"))?;
-        rows.push(row(method, &motions)?);
+        rows.push(row(method, measured)?);
     }
     Ok(rows)
 }
 
-fn row(method: &'static str, motions: &[Motion]) -> anyhow::Result<PlausibilityRow> {
+/// What Table 2 needs of one motion: its frames' contact measures, and whether its action
+/// counts for m_touch.
+fn measure(motion: &Motion) -> anyhow::Result<(Vec<FrameContact>, bool)> {
+    Ok((
+        motion.measured_contacts()?,
+        counts_for_touch(motion.request.action),
+    ))
+}
+
+fn row(
+    method: &'static str,
+    measured: Vec<(Vec<FrameContact>, bool)>,
+) -> anyhow::Result<PlausibilityRow> {
     let mut tally = PlausibilityTally::new();
-    for motion in motions {
-        tally.add_clip(
-            &motion.measured_contacts()?,
-            counts_for_touch(motion.request.action),
-        );
+    for (frames, counts) in &measured {
+        tally.add_clip(frames, *counts);
     }
     Ok(PlausibilityRow {
         method,
-        clips: motions.len(),
+        clips: measured.len(),
         plausibility: tally.report()?,
     })
 }
@@ -132,13 +161,15 @@ fn row(method: &'static str, motions: &[Motion]) -> anyhow::Result<PlausibilityR
 /// Table 2 in Markdown, the paper's numbers beside ours.
 pub fn markdown(rows: &[PlausibilityRow]) -> String {
     let mut text = String::from("\n## Table 2: physical plausibility and the fit's ablations\n\n");
-    text.push_str(
+    let _ = write!(
+        text,
         "Whole cascade, pooled over every training mass and action; m_touch leaves out throws. \
          The paper's value follows each of ours in brackets. Our m_dist is the mean of each \
          frame's deepest penetration (see `macs_core::metrics::plausibility`). The second \
          row pushes each hand out of the object to within 0.05 mm after the paper's fit \
-         (`FitConfig::pushed_out`, off by default because it makes the fit 7 to 10 times \
-         slower).\n\n\
+         (`FitConfig::pushed_out`, off by default because it makes the fit many times \
+         slower), on at most the first {PUSHED_OUT_SAMPLES} samples of each mass and action \
+         for the same reason.\n\n\
          | method | clips | m_col % ↑ | m_dist mm ↓ | m_touch % ↓ |\n|---|---|---|---|---|\n",
     );
     for row in rows {

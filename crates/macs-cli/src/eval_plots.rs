@@ -152,7 +152,7 @@ pub fn plot_contact_maps(
 
 /// One frame per action seen from the front (x across, height y up): the object's outline at
 /// its size, its whole path as a line, and both hands' keypoint skeletons.
-pub fn plot_frames(examples: &[Motion], path: &Path) -> anyhow::Result<()> {
+pub fn plot_frames(examples: &[&Motion], path: &Path) -> anyhow::Result<()> {
     register_font()?;
     let (width, height) = (1200u32, 760u32);
     let mut pixels = vec![255u8; (width * height * 3) as usize];

@@ -13,9 +13,10 @@ use macs::core::diffusion::Sampler;
 use macs::core::glam::DVec3;
 use macs::core::metrics::{ObjectMotion, object_centres, track_accelerations, wasserstein_1};
 use macs::core::nets::TrajGenerator;
+use macs::core::rotation::RigidTransform;
 use serde::Serialize;
 
-use crate::eval::condition_grid;
+use crate::eval_motions::OurMotions;
 use crate::network_files::read_network;
 
 /// One training mass of the trajectory table.
@@ -41,41 +42,38 @@ pub struct AccelerationPools {
     pub ours_m_s2: Vec<f64>,
 }
 
-/// The trajectory table of TrajDiff from `weights/traj` (the shipped one when missing), and of
-/// `weights/traj_no_mass` for the last column when it is there.
+/// The trajectory table of the trajectories of `ours`, and of `weights/traj_no_mass` (drawn
+/// with `seed` for the same conditions) for the last column when it is there.
 pub fn evaluate(
     truth: &[Clip],
     masses: &[f64],
+    ours: &OurMotions,
     weights: &Path,
-    (samples, seed, sampler): (usize, u64, Sampler),
+    (seed, sampler): (u64, Sampler),
 ) -> anyhow::Result<(Vec<TrajRow>, Vec<AccelerationPools>)> {
     let device = Device::flex();
-    let load = |name: &str| -> anyhow::Result<Option<TrajGenerator>> {
-        let Some((config, bytes)) = read_network(weights, name)? else {
-            return Ok(None);
-        };
-        let generator = TrajGenerator::load(&config, &bytes, &device)
-            .with_context(|| format!("loading {}", weights.join(name).display()))?;
-        Ok(Some(generator))
-    };
-    let traj = match load("traj")? {
-        Some(traj) => traj,
-        None => macs::weights::trajectory_generator(&device)?,
-    };
-    let no_mass = load("traj_no_mass")?;
     let frames = truth.first().map_or(120, Clip::frames);
     let fps = truth.first().map_or(30.0, Clip::fps);
-    let requests = condition_grid(masses, samples);
-    let generate = |model: &TrajGenerator| -> anyhow::Result<Vec<Vec<DVec3>>> {
-        let sample = model.sample(&requests, frames, seed, &sampler, &device)?;
-        let poses = model.poses(sample)?;
-        Ok(poses
-            .iter()
-            .map(|track| track.iter().map(|pose| pose.translation).collect())
-            .collect())
+    let requests = ours.conditions();
+    let centres = |poses: &[RigidTransform]| -> Vec<DVec3> {
+        poses.iter().map(|pose| pose.translation).collect()
     };
-    let generated = generate(&traj)?;
-    let generated_no_mass = no_mass.as_ref().map(generate).transpose()?;
+    let generated: Vec<Vec<DVec3>> = ours.tracks().into_iter().map(centres).collect();
+    let generated_no_mass = match read_network(weights, "traj_no_mass")? {
+        Some((config, bytes)) => {
+            let model = TrajGenerator::load(&config, &bytes, &device)
+                .with_context(|| format!("loading {}", weights.join("traj_no_mass").display()))?;
+            let sample = model.sample(&requests, frames, seed, &sampler, &device)?;
+            Some(
+                model
+                    .poses(sample)?
+                    .iter()
+                    .map(|t| centres(t))
+                    .collect::<Vec<_>>(),
+            )
+        }
+        None => None,
+    };
 
     let (mut rows, mut pools) = (Vec::new(), Vec::new());
     for &mass in masses {

@@ -26,8 +26,8 @@ use macs::core::nets::{
 use macs::core::rotation::RigidTransform;
 use serde::Serialize;
 
-use crate::eval::condition_grid;
 use crate::eval_hand_terms::object_relative;
+use crate::eval_motions::OurMotions;
 use crate::network_files::read_network;
 
 /// The two masses of the user study's pairs.
@@ -236,10 +236,11 @@ pub struct VarietySettings<'a> {
     pub options: DiversityOptions,
 }
 
-/// Table 1 and the mass probe against the held-out `truth` at the training `masses`.
+/// Table 1 for `ours` and for the baselines of `settings.weights` (drawn for the same masses
+/// and actions), and the mass probe, against the held-out `truth`.
 pub fn evaluate(
     truth: &[Clip],
-    masses: &[f64],
+    ours: &OurMotions,
     settings: &VarietySettings,
 ) -> anyhow::Result<VarietyReport> {
     let device = Device::flex();
@@ -266,25 +267,24 @@ pub fn evaluate(
             &settings.options,
         )?);
     }
-    let requests = condition_grid(masses, settings.samples);
-    let actions: Vec<Action> = requests.iter().filter_map(|r| r.action).collect();
-    let ours = diffusion_generators(settings)?;
-    let mut sources = vec![("Ours", ours)];
+    let conditions = ours.conditions();
+    let actions: Vec<Action> = conditions.iter().filter_map(|r| r.action).collect();
+    let mut sources = vec![("Ours", generated_by(ours, conditions.clone()))];
     for (name, kind) in [("VAE", "vae"), ("VAE-GAN", "vaegan")] {
         if let Some(generators) = baseline_generators(settings.weights, kind, &device)? {
-            sources.push((name, generators));
+            let generated = generators
+                .generate(&conditions, frames, settings.seed, &device)
+                .with_context(|| format!("generating the {name} motions"))?;
+            sources.push((name, generated));
         }
     }
-    for (name, generators) in &sources {
-        let generated = generators
-            .generate(&requests, frames, settings.seed, &device)
-            .with_context(|| format!("generating the {name} motions"))?;
+    for (name, generated) in &sources {
         let hands = generated
             .keypoints
             .is_some()
-            .then(|| recognise_generated(&judges.hands, &generated, radius_m, &device))
+            .then(|| recognise_generated(&judges.hands, generated, radius_m, &device))
             .transpose()?;
-        let trajectory = recognise_generated(&judges.trajectory, &generated, radius_m, &device)?;
+        let trajectory = recognise_generated(&judges.trajectory, generated, radius_m, &device)?;
         let labels = label_tensor(&generated.requests, &device)?;
         let mut generated_row = row(
             name,
@@ -308,7 +308,14 @@ pub fn evaluate(
         }
         rows.push(generated_row);
     }
-    let probe = mass_probe(&judges, &sources[0].1, truth, radius_m, settings, &device)?;
+    let probe = mass_probe(
+        &judges,
+        &diffusion_generators(settings)?,
+        truth,
+        radius_m,
+        settings,
+        &device,
+    )?;
     Ok(VarietyReport {
         rows,
         probe,
@@ -341,6 +348,19 @@ fn row(
         bone_mean_deviation_mm: None,
         hand_acc_dist_m_s2: None,
     })
+}
+
+/// What `ours` generated before ConNet and the fit, as Table 1 measures a generator.
+fn generated_by(ours: &OurMotions, requests: Vec<MotionRequest>) -> Generated {
+    Generated {
+        requests,
+        tracks: ours
+            .motions
+            .iter()
+            .map(|m| m.object_poses.clone())
+            .collect(),
+        keypoints: Some(ours.motions.iter().map(|m| m.keypoints.clone()).collect()),
+    }
 }
 
 fn diffusion_generators(settings: &VarietySettings) -> anyhow::Result<Generators> {
@@ -436,6 +456,22 @@ fn mass_probe(
         truth_percent,
         truth_pairs,
     })
+}
+
+/// `samples` requests for every mass of `masses` and every action, mass-major.
+fn condition_grid(masses: &[f64], samples: usize) -> Vec<MotionRequest> {
+    masses
+        .iter()
+        .flat_map(|&mass_kg| {
+            Action::ALL.into_iter().flat_map(move |action| {
+                let request = MotionRequest {
+                    mass_kg,
+                    action: Some(action),
+                };
+                std::iter::repeat_n(request, samples)
+            })
+        })
+        .collect()
 }
 
 fn floats(tensor: Tensor<1>) -> anyhow::Result<Vec<f64>> {

@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::ProgressBar;
 use macs::core::export::check_writable;
 use macs::export::{MotionRecord, write_glb};
 use macs::{Motion, ObjectShape, Pipeline, Request, SamplerChoice, StageTimings, read_drawn_path};
@@ -217,13 +217,7 @@ fn progress(clips: usize, batch: bool) -> anyhow::Result<ProgressBar> {
     if !batch {
         return Ok(ProgressBar::hidden());
     }
-    let bar = ProgressBar::new(clips as u64);
-    bar.set_style(
-        ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} clips, ETA {eta}")
-            .context("progress bar template")?
-            .progress_chars("=> "),
-    );
-    Ok(bar)
+    crate::progress::bar(clips, "clips")
 }
 
 /// One shard `index/count` of a batch: the clips i with i mod count = index.

@@ -6,6 +6,7 @@ mod clips;
 mod eval;
 mod eval_cascade;
 mod eval_hand_terms;
+mod eval_motions;
 mod eval_plausibility;
 mod eval_plots;
 mod eval_timing;
@@ -16,6 +17,7 @@ mod hand;
 mod network_files;
 mod pack;
 mod plot;
+mod progress;
 mod train;
 
 use std::process::ExitCode;

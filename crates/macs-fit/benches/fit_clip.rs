@@ -1,5 +1,6 @@
 //! Fitting a 120-frame two-hand clip. Two captured takes (consistent targets: the workload the
-//! capture and the pipeline give the fitter), and a harder fixture: both hands hold an object
+//! capture and the pipeline give the fitter), against the default sphere and against the same
+//! sphere at 10k triangles, and a harder fixture: both hands hold an object
 //! from its sides while it is lifted and turned, with contacts requested 2 cm from where the
 //! keypoints hold them and millimetre noise on every keypoint, so every frame has work to do.
 //! Against the default sphere (target ≤ 100 ms) and a 10k-triangle ellipsoid (≤ 250 ms).
@@ -172,6 +173,10 @@ fn bench_fit(c: &mut Criterion) {
         2.0,
     )
     .unwrap();
+    // The default sphere's shape at 10k triangles, for the captured takes: the same clip
+    // against an eight times finer mesh measures what mesh size costs on a realistic workload.
+    let fine_sphere =
+        Object::from_mesh("sphere_10k", ellipsoid_mesh(DVec3::splat(0.1)), 2.0).unwrap();
     let config = FitConfig::default();
     let mut group = c.benchmark_group("fit_sequence_120_frames");
     group.sample_size(10);
@@ -180,9 +185,26 @@ fn bench_fit(c: &mut Criterion) {
     let subject = Subject::draw(0, 2026);
     let shaped =
         Side::BOTH.map(|side| HandModel::new(template.clone(), side, subject.hand_shape).unwrap());
-    for (name, action, mass_kg) in [
-        ("sphere_captured_lift_4.9kg", Action::Lift, 4.9),
-        ("sphere_captured_throw_0.175kg", Action::Throw, 0.175),
+    for (name, object, action, mass_kg) in [
+        ("sphere_captured_lift_4.9kg", &sphere, Action::Lift, 4.9),
+        (
+            "sphere_captured_throw_0.175kg",
+            &sphere,
+            Action::Throw,
+            0.175,
+        ),
+        (
+            "sphere_10k_tris_captured_lift_4.9kg",
+            &fine_sphere,
+            Action::Lift,
+            4.9,
+        ),
+        (
+            "sphere_10k_tris_captured_throw_0.175kg",
+            &fine_sphere,
+            Action::Throw,
+            0.175,
+        ),
     ] {
         let spec = TakeSpec {
             action,
@@ -193,10 +215,10 @@ fn bench_fit(c: &mut Criterion) {
         let plan = plan_take(&subject, &shaped, &spec, &ClipSettings::default()).unwrap();
         report(
             name,
-            &fit_sequence(&shaped, Some(&sphere), &plan.targets, &config).unwrap(),
+            &fit_sequence(&shaped, Some(object), &plan.targets, &config).unwrap(),
         );
         group.bench_function(name, |b| {
-            b.iter(|| fit_sequence(&shaped, Some(&sphere), &plan.targets, &config).unwrap())
+            b.iter(|| fit_sequence(&shaped, Some(object), &plan.targets, &config).unwrap())
         });
     }
     for (name, object, reach) in [

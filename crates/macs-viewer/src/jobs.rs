@@ -90,7 +90,7 @@ pub struct Generator<T: Send + 'static> {
 }
 
 impl<T: Send + 'static> Generator<T> {
-    /// Starts the worker thread.
+    /// Starts the worker thread and the pool it synthesizes on ([`crate::background`]).
     pub fn new(
         synthesize: Box<Synthesize<T>>,
         notify: Box<dyn Fn() + Send + Sync>,
@@ -107,11 +107,15 @@ impl<T: Send + 'static> Generator<T> {
             synthesize,
             notify,
         });
+        let pool = crate::background::synthesis_pool().map_err(std::io::Error::other)?;
         let worker = {
             let shared = Arc::clone(&shared);
             std::thread::Builder::new()
                 .name("macs-synthesis".into())
-                .spawn(move || work(&shared))?
+                .spawn(move || {
+                    crate::background::lower_this_thread();
+                    work(&shared, &pool);
+                })?
         };
         Ok(Self {
             shared,
@@ -174,7 +178,8 @@ impl<T: Send + 'static> Drop for Generator<T> {
     }
 }
 
-fn work<T: Send>(shared: &Shared<T>) {
+/// Runs each slot's newest job on `pool`, below the UI's priority.
+fn work<T: Send>(shared: &Shared<T>, pool: &rayon::ThreadPool) {
     loop {
         let (slot, job) = {
             let mut state = shared.lock();
@@ -205,7 +210,7 @@ fn work<T: Send>(shared: &Shared<T>) {
             state.running = Some((slot, job.id, stage));
             ControlFlow::Continue(())
         };
-        let result = (shared.synthesize)(&job.request, &observer);
+        let result = pool.install(|| (shared.synthesize)(&job.request, &observer));
         let mut state = shared.lock();
         state.running = None;
         if !cancelled.load(Ordering::Relaxed) && state.latest[slot as usize] == job.id {

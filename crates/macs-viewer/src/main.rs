@@ -5,6 +5,7 @@
 
 mod app;
 mod automation;
+mod background;
 mod camera;
 mod draw_path;
 mod jobs;

@@ -1,0 +1,147 @@
+//! The cascade's own motions, synthesized once per `macs eval` run and measured by every table
+//! that looks at our model (Tables 1 to 4 and the cascade table). At the paper's 500 samples
+//! the DDPM sampling is most of an evaluation's time; each table drawing its own would
+//! multiply it, and would measure a different draw in each table.
+
+use std::path::Path;
+
+use anyhow::Context;
+use macs::core::action::Action;
+use macs::core::burn::tensor::Device;
+use macs::core::nets::{ContactPredictor, HandGenerator, MotionRequest, RatioNet, TrajGenerator};
+use macs::core::rotation::RigidTransform;
+use macs::{Motion, Pipeline, Request, SamplerChoice};
+use rayon::prelude::*;
+
+use crate::network_files::read_network;
+
+/// The pipeline of `--weights` and what it synthesized for every mass, action and seed.
+pub struct OurMotions {
+    pub pipeline: Pipeline,
+    /// Which network came from where.
+    pub sources: Vec<String>,
+    /// Mass-major, then action, then seed: the order of [`request_grid`].
+    pub motions: Vec<Motion>,
+    /// Seeds per mass and action.
+    samples: usize,
+}
+
+impl OurMotions {
+    /// Synthesizes `samples` motions (seeds from `seed`) for every mass of `masses` and every
+    /// action, on all cores, with a progress bar on stderr.
+    pub fn synthesize(
+        weights: &Path,
+        masses: &[f64],
+        settings: (usize, u64, SamplerChoice),
+    ) -> anyhow::Result<OurMotions> {
+        let (pipeline, sources) = load_pipeline(weights)?;
+        let requests = request_grid(masses, settings);
+        let bar = crate::progress::bar(requests.len(), "motions")?;
+        let motions = requests
+            .par_iter()
+            .map(|request| {
+                let motion = pipeline.synthesize(request).with_context(|| {
+                    format!(
+                        "synthesizing a {} at {} kg (seed {})",
+                        request.action, request.mass_kg, request.seed
+                    )
+                });
+                bar.inc(1);
+                motion
+            })
+            .collect::<anyhow::Result<Vec<Motion>>>()?;
+        bar.finish_and_clear();
+        Ok(OurMotions {
+            pipeline,
+            sources,
+            motions,
+            samples: settings.0,
+        })
+    }
+
+    /// The motions at one mass.
+    pub fn of_mass(&self, mass_kg: f64) -> impl Iterator<Item = &Motion> {
+        self.motions
+            .iter()
+            .filter(move |m| m.request.mass_kg == mass_kg)
+    }
+
+    /// The motions of the first `samples` seeds of each mass and action (all of them when
+    /// there are no more), for a measure too costly to take of every motion.
+    pub fn first_samples(&self, samples: usize) -> Vec<&Motion> {
+        self.motions
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| i % self.samples.max(1) < samples)
+            .map(|(_, m)| m)
+            .collect()
+    }
+
+    /// Each motion's mass and action, as the networks were conditioned.
+    pub fn conditions(&self) -> Vec<MotionRequest> {
+        self.motions
+            .iter()
+            .map(|m| MotionRequest {
+                mass_kg: m.request.mass_kg,
+                action: Some(m.request.action),
+            })
+            .collect()
+    }
+
+    /// Each motion's object poses, for networks that sample along the same trajectories.
+    pub fn tracks(&self) -> Vec<&[RigidTransform]> {
+        self.motions
+            .iter()
+            .map(|m| m.object_poses.as_slice())
+            .collect()
+    }
+}
+
+/// `samples` requests (seeds from `seed`) for every mass of `masses` and every action.
+pub fn request_grid(
+    masses: &[f64],
+    (samples, seed, sampler): (usize, u64, SamplerChoice),
+) -> Vec<Request> {
+    masses
+        .iter()
+        .flat_map(|&mass| {
+            Action::ALL.into_iter().flat_map(move |action| {
+                (0..samples as u64).map(move |k| Request {
+                    seed: seed + k,
+                    sampler,
+                    ..Request::new(mass, action)
+                })
+            })
+        })
+        .collect()
+}
+
+/// The pipeline with each network from `dir/<name>/` where it has `weights.bpk`, else the
+/// shipped one; also says which came from where.
+pub fn load_pipeline(dir: &Path) -> anyhow::Result<(Pipeline, Vec<String>)> {
+    let device = Device::flex();
+    let mut sources = Vec::new();
+    let mut files = |name: &str| -> anyhow::Result<Option<(Vec<u8>, Vec<u8>)>> {
+        let files = read_network(dir, name)?;
+        sources.push(match files {
+            Some(_) => format!("{name}: {}", dir.join(name).display()),
+            None => format!("{name}: shipped"),
+        });
+        Ok(files)
+    };
+    let trajectories = match files("traj")? {
+        Some((config, weights)) => TrajGenerator::load(&config, &weights, &device)?,
+        None => macs::weights::trajectory_generator(&device)?,
+    };
+    let hands = match files("hand")? {
+        Some((config, weights)) => HandGenerator::load(&config, &weights, &device)?,
+        None => macs::weights::hand_generator(&device)?,
+    };
+    let contacts = match files("contact")? {
+        Some((config, weights)) => ContactPredictor::load(&config, &weights, &device)?,
+        None => macs::weights::contact_predictor(&device)?,
+    };
+    let timing: RatioNet = macs::weights::ratio_net(&device)?;
+    let pipeline = Pipeline::new(trajectories, hands, contacts, timing, device)?;
+    Ok((pipeline, sources))
+}
