@@ -72,13 +72,13 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
             TableArg::Hands,
         ]
         .into_iter()
-        .any(wants),
-        || OurMotions::synthesize(weights, &masses, (samples, args.seed, choice)),
+        .any(wants)
+        .then_some(()),
+        |()| OurMotions::synthesize(weights, &masses, (samples, args.seed, choice)),
     )?;
     let ours = ours.as_ref();
     let ours_for = |table: TableArg| ours.filter(|_| wants(table));
-    let trajectories = timed("Table 4", ours_for(TableArg::Traj).is_some(), || {
-        let ours = ours.context("our motions")?;
+    let trajectories = timed("Table 4", ours_for(TableArg::Traj), |ours| {
         eval_traj::evaluate(&truth, &masses, ours, weights, (args.seed, sampler))
     })?;
     if let Some(dir) = &args.plots {
@@ -101,8 +101,8 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     }
     let variety = timed(
         "Table 1 and the mass probe",
-        ours_for(TableArg::Variety).is_some(),
-        || {
+        ours_for(TableArg::Variety),
+        |ours| {
             let settings = VarietySettings {
                 weights,
                 samples,
@@ -110,19 +110,16 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
                 sampler,
                 options: diversity_options(args.quick),
             };
-            eval_variety::evaluate(&truth, ours.context("our motions")?, &settings)
+            eval_variety::evaluate(&truth, ours, &settings)
         },
     )?;
-    let plausibility = timed(
-        "Table 2",
-        ours_for(TableArg::Plausibility).is_some(),
-        || eval_plausibility::evaluate(ours.context("our motions")?, weights, args.seed),
-    )?;
-    let hand_terms = timed("Table 3", ours_for(TableArg::Hands).is_some(), || {
-        let ours = ours.context("our motions")?;
+    let plausibility = timed("Table 2", ours_for(TableArg::Plausibility), |ours| {
+        eval_plausibility::evaluate(ours, weights, args.seed)
+    })?;
+    let hand_terms = timed("Table 3", ours_for(TableArg::Hands), |ours| {
         eval_hand_terms::evaluate(&truth, &masses, ours, weights, (args.seed, sampler))
     })?;
-    let timing = timed("Table 5", wants(TableArg::Timing), || {
+    let timing = timed("Table 5", wants(TableArg::Timing).then_some(()), |()| {
         eval_timing::evaluate(&truth, &masses, weights)
     })?;
     let report = Report {
@@ -151,18 +148,19 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Runs `table` when it is `wanted`, saying on stderr how long it took: a full evaluation runs
-/// for most of an hour, and whoever waits wants to know where it goes.
-fn timed<T>(
+/// Runs `table` on `input` when there is one (the table was asked for), saying on stderr how
+/// long it took: a full evaluation runs for most of an hour, and whoever waits wants to know
+/// where it goes.
+fn timed<I, T>(
     name: &str,
-    wanted: bool,
-    table: impl FnOnce() -> anyhow::Result<T>,
+    input: Option<I>,
+    table: impl FnOnce(I) -> anyhow::Result<T>,
 ) -> anyhow::Result<Option<T>> {
-    if !wanted {
+    let Some(input) = input else {
         return Ok(None);
-    }
+    };
     let start = std::time::Instant::now();
-    let value = table()?;
+    let value = table(input)?;
     eprintln!("{name}: {:.0} s", start.elapsed().as_secs_f64());
     Ok(Some(value))
 }
