@@ -151,10 +151,7 @@ impl Pipeline {
         };
         let (object, warnings) = self.checked_object(request)?;
         let mass_kg = request.mass_kg;
-        let condition = MotionRequest {
-            mass_kg,
-            action: Some(request.action),
-        };
+        let condition = request.condition();
         let sampler = sampler(request.sampler);
         enter(Stage::Trajectory)?;
         let mut clock = Stopwatch::start();
@@ -239,10 +236,7 @@ impl Pipeline {
             });
         }
         let (object, warnings) = self.checked_object(request)?;
-        let condition = MotionRequest {
-            mass_kg: request.mass_kg,
-            action: Some(request.action),
-        };
+        let condition = request.condition();
         let mut clock = Stopwatch::start();
         let contacts = self
             .contacts

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use macs_core::action::Action;
 use macs_core::glam::DVec3;
 use macs_core::mesh::TriMesh;
+use macs_core::nets::MotionRequest;
 use macs_core::object::{DEFAULT_OBJECT_RADIUS_M, LoadOptions, Object, load_mesh};
 use serde::{Deserialize, Serialize};
 
@@ -41,6 +42,14 @@ impl Request {
             object: ObjectShape::Sphere,
             trajectory: None,
             sampler: SamplerChoice::Fast,
+        }
+    }
+
+    /// What the networks are conditioned on: the mass and the action.
+    pub fn condition(&self) -> MotionRequest {
+        MotionRequest {
+            mass_kg: self.mass_kg,
+            action: Some(self.action),
         }
     }
 }

@@ -79,13 +79,7 @@ impl OurMotions {
 
     /// Each motion's mass and action, as the networks were conditioned.
     pub fn conditions(&self) -> Vec<MotionRequest> {
-        self.motions
-            .iter()
-            .map(|m| MotionRequest {
-                mass_kg: m.request.mass_kg,
-                action: Some(m.request.action),
-            })
-            .collect()
+        self.motions.iter().map(|m| m.request.condition()).collect()
     }
 
     /// Each motion's object poses, for networks that sample along the same trajectories.

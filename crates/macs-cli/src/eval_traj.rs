@@ -59,18 +59,12 @@ pub fn evaluate(
         poses.iter().map(|pose| pose.translation).collect()
     };
     let generated: Vec<Vec<DVec3>> = ours.tracks().into_iter().map(centres).collect();
-    let generated_no_mass = match read_network(weights, "traj_no_mass")? {
+    let generated_no_mass: Option<Vec<Vec<DVec3>>> = match read_network(weights, "traj_no_mass")? {
         Some((config, bytes)) => {
             let model = TrajGenerator::load(&config, &bytes, &device)
                 .with_context(|| format!("loading {}", weights.join("traj_no_mass").display()))?;
             let sample = model.sample(&requests, frames, seed, &sampler, &device)?;
-            Some(
-                model
-                    .poses(sample)?
-                    .iter()
-                    .map(|t| centres(t))
-                    .collect::<Vec<_>>(),
-            )
+            Some(model.poses(sample)?.iter().map(|t| centres(t)).collect())
         }
         None => None,
     };

@@ -32,7 +32,7 @@ pub fn synthesis_pool() -> Result<rayon::ThreadPool, rayon::ThreadPoolBuildError
 
 /// Lowers the calling thread by [`SYNTHESIS_NICE_OFFSET`] levels. Best effort: where the system
 /// refuses (or has no per-thread nice value) the synthesis simply runs at the UI's priority.
-pub fn lower_this_thread() {
+fn lower_this_thread() {
     #[cfg(target_os = "linux")]
     if let Some(nice) = this_thread_nice() {
         // Linux keeps a nice value per thread (a new thread inherits its creator's), so this

@@ -112,10 +112,7 @@ impl<T: Send + 'static> Generator<T> {
             let shared = Arc::clone(&shared);
             std::thread::Builder::new()
                 .name("macs-synthesis".into())
-                .spawn(move || {
-                    crate::background::lower_this_thread();
-                    work(&shared, &pool);
-                })?
+                .spawn(move || work(&shared, &pool))?
         };
         Ok(Self {
             shared,
