@@ -157,6 +157,8 @@ pub struct BenchmarkPlan {
     idle_intervals_s: Vec<f64>,
     idle_until: Option<Instant>,
     latencies: Vec<Latency>,
+    /// The adapter and multisampling the frames were drawn with, for the report.
+    renderer: serde_json::Value,
     started: Instant,
     outcome: Outcome,
 }
@@ -182,9 +184,20 @@ impl BenchmarkPlan {
             idle_intervals_s: Vec::new(),
             idle_until: None,
             latencies: Vec::new(),
+            renderer: serde_json::Value::Null,
             started: Instant::now(),
             outcome,
         }
+    }
+
+    /// Names the adapter and sample count in the report, so that figures from a GPU and a
+    /// software renderer, or with and without MSAA, are not mixed up.
+    pub fn record_renderer(&mut self, adapter: &egui_wgpu::wgpu::AdapterInfo, msaa_samples: u16) {
+        self.renderer = serde_json::json!({
+            "adapter": egui_wgpu::adapter_info_summary(adapter),
+            "device_type": format!("{:?}", adapter.device_type),
+            "msaa_samples": msaa_samples,
+        });
     }
 
     fn step(&mut self, app: &mut ViewerApp, ctx: &Context) {
@@ -252,6 +265,7 @@ impl BenchmarkPlan {
             })
         };
         serde_json::to_string_pretty(&serde_json::json!({
+            "renderer": self.renderer,
             "while_synthesizing": fps(&self.busy_intervals_s),
             "idle_playback": fps(&self.idle_intervals_s),
             "regenerations": self.latencies,

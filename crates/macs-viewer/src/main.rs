@@ -26,7 +26,7 @@ use macs::{ObjectShape, Pipeline, SamplerChoice, read_drawn_path};
 
 use crate::app::ViewerApp;
 use crate::automation::{BenchmarkPlan, Outcome, ScreenshotPlan, Script};
-use crate::render::{DEPTH_BITS, SceneRenderer};
+use crate::render::{DEPTH_BITS, SceneRenderer, default_msaa_samples};
 use crate::scene::Overlays;
 use crate::settings::Settings;
 
@@ -56,10 +56,11 @@ struct Args {
     /// Overlays to start with, comma-separated: contacts, skeleton, path (default: path).
     #[arg(long, value_delimiter = ',', value_enum)]
     overlays: Option<Vec<OverlayArg>>,
-    /// Multisampling: 1 (off), 2, 4 or 8 samples per pixel. Software renderers draw about
-    /// twice as fast with 1.
-    #[arg(long, default_value_t = 4, value_parser = parse_msaa)]
-    msaa: u16,
+    /// Multisampling: 1 (off), 2, 4 or 8 samples per pixel. Default: 4 on a GPU, 1 on a
+    /// software renderer (Mesa's lavapipe or llvmpipe), which draws about twice as fast
+    /// without it.
+    #[arg(long, value_parser = parse_msaa)]
+    msaa: Option<u16>,
     /// Start in compare mode with this second mass, kg.
     #[arg(long)]
     compare: Option<f64>,
@@ -160,24 +161,28 @@ fn run(args: Args) -> anyhow::Result<String> {
         None
     };
     let scripted = script.is_some();
-    let msaa = args.msaa;
+    let msaa = args.msaa.unwrap_or_else(default_msaa_samples);
     let options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()
             .with_title("MACS viewer")
             .with_inner_size([args.size.0, args.size.1]),
         depth_buffer: DEPTH_BITS,
-        multisampling: args.msaa,
+        multisampling: msaa,
         ..Default::default()
     };
     eframe::run_native(
         "macs-viewer",
         options,
         Box::new(move |cc| {
+            let mut script = script;
             let render_state = cc
                 .wgpu_render_state
                 .as_ref()
                 .ok_or("eframe started without wgpu")?;
             SceneRenderer::install(render_state, msaa);
+            if let Some(Script::Benchmark(plan)) = &mut script {
+                plan.record_renderer(&render_state.adapter.get_info(), msaa);
+            }
             let ctx = cc.egui_ctx.clone();
             let mut app = ViewerApp::new(
                 pipeline,

@@ -13,6 +13,28 @@ use crate::scene::{Geometry, Vertex};
 /// Depth bits of the window's framebuffer.
 pub const DEPTH_BITS: u8 = 24;
 
+/// The multisampling of the window when `--msaa` is not given: 4 samples on a GPU, none on
+/// a software renderer, where 4× MSAA costs 40 % of the frame rate at 1280 × 800
+/// (BENCHMARKS.md) and the UI would drop below 10 fps while a motion synthesizes.
+///
+/// Asks for the adapter eframe is about to choose (the same backends and power preference,
+/// `WGPU_BACKEND` and `WGPU_POWER_PREF` included). When none answers it returns 4 and leaves
+/// the failure to eframe, which reports it when it opens the window.
+pub fn default_msaa_samples() -> u16 {
+    let setup = egui_wgpu::WgpuSetupCreateNew::without_display_handle();
+    let options = wgpu::RequestAdapterOptions {
+        power_preference: setup.power_preference,
+        force_fallback_adapter: false,
+        compatible_surface: None,
+        apply_limit_buckets: false,
+    };
+    let instance = wgpu::Instance::new(setup.instance_descriptor);
+    match pollster::block_on(instance.request_adapter(&options)) {
+        Ok(adapter) if adapter.get_info().device_type == wgpu::DeviceType::Cpu => 1,
+        _ => 4,
+    }
+}
+
 /// Half the side of the floor grid, metres.
 const GRID_HALF_M: f32 = 3.0;
 

@@ -35,14 +35,24 @@ fn vs_scene(v: VertexIn) -> VertexOut {
     return out;
 }
 
+// The sRGB transfer function, with the power 1/2.4 replaced by a fit on three nested square
+// roots: the software rasterizer turns pow into a log and an exp per channel and pixel, which
+// was a visible share of a frame, while the fit stays within 0.4 of one 8-bit step of the
+// exact curve over [0, 1].
 fn encode(linear: vec3<f32>) -> vec3<f32> {
     let c = clamp(linear, vec3<f32>(0.0), vec3<f32>(1.0));
     if globals.options.x > 0.5 {
         return c;
     }
-    let low = c * 12.92;
-    let high = 1.055 * pow(c, vec3<f32>(1.0 / 2.4)) - 0.055;
-    return select(high, low, c <= vec3<f32>(0.0031308));
+    let s1 = sqrt(c);
+    let s2 = sqrt(s1);
+    let s3 = sqrt(s2);
+    let high = 0.585122381 * s1 + 0.783140355 * s2 - 0.368262736 * s3;
+    return select(high, c * 12.92, c <= vec3<f32>(0.0031308));
+}
+
+fn square(x: f32) -> f32 {
+    return x * x;
 }
 
 @fragment
@@ -61,9 +71,13 @@ fn fs_lit(in: VertexOut) -> @location(0) vec4<f32> {
     let diffuse = max(dot(n, key), 0.0);
     let fill_diffuse = max(dot(n, fill), 0.0);
     let half_vector = normalize(key + to_eye);
-    let specular = pow(max(dot(n, half_vector), 0.0), 40.0) * 0.18;
+    // Powers by multiplication, not pow (see `encode`): x^40 = x^32 x^8.
+    let h2 = square(max(dot(n, half_vector), 0.0));
+    let h8 = square(square(h2));
+    let specular = square(square(h8)) * h8 * 0.18;
     // A soft rim separates the hands from the background.
-    let rim = pow(1.0 - max(dot(n, to_eye), 0.0), 3.0) * 0.12;
+    let edge = 1.0 - max(dot(n, to_eye), 0.0);
+    let rim = edge * edge * edge * 0.12;
     let albedo = in.color.rgb;
     let lit = albedo * (0.35 * ambient + 0.85 * diffuse + 0.18 * fill_diffuse)
         + vec3<f32>(specular + rim);
@@ -90,25 +104,28 @@ fn fs_grid(in: VertexOut) -> @location(0) vec4<f32> {
     return vec4<f32>(encode(tint) * alpha, alpha);
 }
 
-// A full-screen triangle with a vertical gradient, drawn first.
+// A full-screen triangle with a vertical gradient, drawn first. The gradient's ends are
+// encoded per vertex and interpolated as they are, so a sky pixel costs no transfer function.
 struct SkyOut {
     @builtin(position) clip: vec4<f32>,
-    @location(0) height: f32,
+    @location(0) color: vec3<f32>,
 };
 
 @vertex
 fn vs_sky(@builtin(vertex_index) index: u32) -> SkyOut {
     let x = f32((index << 1u) & 2u) * 2.0 - 1.0;
     let y = f32(index & 2u) * 2.0 - 1.0;
+    let bottom = encode(vec3<f32>(0.045, 0.05, 0.06));
+    let top = encode(vec3<f32>(0.16, 0.19, 0.24));
     var out: SkyOut;
     out.clip = vec4<f32>(x, y, 1.0, 1.0);
-    out.height = y * 0.5 + 0.5;
+    // The triangle reaches y = 3, past the screen's top edge: extrapolate linearly, which
+    // interpolates back to exactly `top` at y = 1.
+    out.color = mix(bottom, top, y * 0.5 + 0.5);
     return out;
 }
 
 @fragment
 fn fs_sky(in: SkyOut) -> @location(0) vec4<f32> {
-    let bottom = vec3<f32>(0.045, 0.05, 0.06);
-    let top = vec3<f32>(0.16, 0.19, 0.24);
-    return vec4<f32>(encode(mix(bottom, top, in.height)), 1.0);
+    return vec4<f32>(in.color, 1.0);
 }
