@@ -754,6 +754,22 @@ mod tests {
     }
 
     #[test]
+    fn nearest_matches_brute_force_far_away_and_at_extreme_scales() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let points = random_points(&mut rng, 300);
+        let bvh = Bvh::build(&point_boxes(&points));
+        for q in random_points(&mut rng, 100) {
+            for q in [q * 1e6, q * 1e30, q * 1e-12] {
+                let got = bvh
+                    .nearest(q, |i| points[i as usize].distance_squared(q))
+                    .unwrap();
+                let want = brute_nearest(&points, q);
+                assert_eq!((got.primitive, got.distance_squared), want);
+            }
+        }
+    }
+
+    #[test]
     fn narrowed_boxes_contain_the_original() {
         let b = Aabb::from_points([DVec3::new(0.1, -0.3, 1e-9), DVec3::new(0.7, 0.2, 3.0)]);
         let n = b.to_padded_f32();
