@@ -23,6 +23,7 @@ use crate::eval_hand_terms::{self, HandTerms};
 use crate::eval_motions::OurMotions;
 use crate::eval_plausibility::{self, PlausibilityRow};
 use crate::eval_plots;
+use crate::eval_targets::{self, Target};
 use crate::eval_timing::{self, TimingRow};
 use crate::eval_traj::{self, TrajRow};
 use crate::eval_variety::{self, VarietyReport, VarietySettings};
@@ -42,6 +43,8 @@ struct Report {
     plausibility: Option<Vec<PlausibilityRow>>,
     hand_terms: Option<HandTerms>,
     timing: Option<Vec<TimingRow>>,
+    /// What the tables say against the targets.
+    targets: Vec<Target>,
 }
 
 pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
@@ -122,6 +125,13 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     let timing = timed("Table 5", wants(TableArg::Timing).then_some(()), |()| {
         eval_timing::evaluate(&truth, &masses, weights)
     })?;
+    let targets = eval_targets::check(eval_targets::Tables {
+        trajectories: trajectories.as_ref().map(|(rows, _)| rows.as_slice()),
+        variety: variety.as_ref(),
+        plausibility: plausibility.as_deref(),
+        hand_terms: hand_terms.as_ref(),
+        timing: timing.as_deref(),
+    });
     let report = Report {
         data: args.data.display().to_string(),
         weights: weights.display().to_string(),
@@ -136,6 +146,7 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         plausibility,
         hand_terms,
         timing,
+        targets,
     };
     let markdown = markdown(&report);
     print!("{markdown}");
@@ -190,6 +201,7 @@ fn markdown(report: &Report) -> String {
         report.sampler,
         if report.quick { ", quick draws" } else { "" },
     );
+    text.push_str(&eval_targets::markdown(&report.targets));
     if let Some(rows) = &report.trajectories {
         text.push_str(&eval_traj::markdown(rows));
     }

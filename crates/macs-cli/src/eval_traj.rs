@@ -22,17 +22,17 @@ use crate::network_files::read_network;
 /// One training mass of the trajectory table.
 #[derive(Debug, Clone, Serialize)]
 pub struct TrajRow {
-    mass_kg: f64,
-    samples: usize,
-    truth_clips: usize,
-    truth_peak_speed_m_s: f64,
-    generated_peak_speed_m_s: f64,
-    truth_peak_acceleration_m_s2: f64,
-    generated_peak_acceleration_m_s2: f64,
+    pub mass_kg: f64,
+    pub samples: usize,
+    pub truth_clips: usize,
+    pub truth_peak_speed_m_s: f64,
+    pub generated_peak_speed_m_s: f64,
+    pub truth_peak_acceleration_m_s2: f64,
+    pub generated_peak_acceleration_m_s2: f64,
     /// W1 between the pooled object-acceleration magnitudes, m/s².
-    acc_dist_m_s2: f64,
+    pub acc_dist_m_s2: f64,
     /// The same for the model trained without mass conditioning, when it was given.
-    acc_dist_no_mass_m_s2: Option<f64>,
+    pub acc_dist_no_mass_m_s2: Option<f64>,
 }
 
 /// The pooled object-acceleration magnitudes of one mass, for the histograms.

@@ -26,6 +26,7 @@ fn a_quick_evaluation_writes_every_table() {
     let markdown = std::fs::read_to_string(dir.path().join("results.md")).unwrap();
     assert_eq!(markdown, stdout);
     for heading in [
+        "Targets",
         "Table 4",
         "whole cascade",
         "Table 1",
@@ -38,6 +39,15 @@ fn a_quick_evaluation_writes_every_table() {
     }
     let report: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.path().join("results.json")).unwrap()).unwrap();
+    // The verdict comes first and covers the targets the measured tables decide: Table 2's
+    // three and its ablations' three, Table 1's eight and the probe, Table 5's. Tables 3 and
+    // 4 have none here: their ablations (hand_no_vel, traj_no_mass) were not trained.
+    assert!(markdown.find("## Targets").unwrap() < markdown.find("## Table 4").unwrap());
+    let targets = report["targets"].as_array().unwrap();
+    assert_eq!(targets.len(), 6 + 9 + 1, "{targets:#?}");
+    for target in targets {
+        assert!(target["met"].is_boolean(), "{target}");
+    }
     let rows = report["plausibility"].as_array().unwrap();
     let methods: Vec<&str> = rows.iter().map(|r| r["method"].as_str().unwrap()).collect();
     assert_eq!(
