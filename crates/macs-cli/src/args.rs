@@ -109,11 +109,16 @@ pub struct PackArgs {
 #[derive(Debug, clap::Args)]
 pub struct EvalArgs {
     /// The dataset directory; its held-out clips are the ground truth.
-    #[arg(long)]
-    pub data: PathBuf,
+    #[arg(long, required_unless_present = "from_json")]
+    pub data: Option<PathBuf>,
     /// The directory `macs train` wrote (traj/, and traj_no_mass/ for the ablation).
-    #[arg(long)]
-    pub weights: PathBuf,
+    #[arg(long, required_unless_present = "from_json")]
+    pub weights: Option<PathBuf>,
+    /// Render the report from the JSON an earlier run wrote instead of measuring: this
+    /// version's layout and target checks on that run's numbers, in a second instead of an
+    /// hour. --out and --json as usual; the measuring options do not apply.
+    #[arg(long, conflicts_with_all = ["data", "weights", "plots", "quick"])]
+    pub from_json: Option<PathBuf>,
     /// Samples per mass and action.
     #[arg(long, default_value_t = 8)]
     pub samples: usize,

@@ -14,7 +14,7 @@ use macs::core::data::{Clip, Split};
 use macs::core::diffusion::{DdimOptions, Sampler};
 use macs::core::export::write_atomic;
 use macs::core::metrics::{DiversityOptions, group_by_mass};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::args::{EvalArgs, SamplerArg, TableArg};
 use crate::clips::load_clips;
@@ -28,7 +28,7 @@ use crate::eval_timing::{self, TimingRow};
 use crate::eval_traj::{self, TrajRow};
 use crate::eval_variety::{self, VarietyReport, VarietySettings};
 
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, Deserialize)]
 struct Report {
     data: String,
     weights: String,
@@ -43,12 +43,24 @@ struct Report {
     plausibility: Option<Vec<PlausibilityRow>>,
     hand_terms: Option<HandTerms>,
     timing: Option<Vec<TimingRow>>,
-    /// What the tables say against the targets.
+    /// What the tables say against the targets; checked again, not read, when a
+    /// report is rendered from its JSON (so reports from before the checks render too).
+    #[serde(default, skip_deserializing)]
     targets: Vec<Target>,
 }
 
 pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
-    let truth = load_clips(&args.data, |split| split != Split::Train, "held-out")?;
+    if let Some(path) = &args.from_json {
+        let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+        let mut report: Report = serde_json::from_slice(&bytes)
+            .with_context(|| format!("{} is not a `macs eval --json` report", path.display()))?;
+        report.targets = targets_of(&report);
+        return publish(&report, args);
+    }
+    let (Some(data), Some(weights)) = (&args.data, &args.weights) else {
+        anyhow::bail!("--data and --weights are needed unless --from-json is given");
+    };
+    let truth = load_clips(data, |split| split != Split::Train, "held-out")?;
     let sampler = match args.sampler {
         SamplerArg::Ddpm => Sampler::default(),
         SamplerArg::Fast => Sampler::Ddim(DdimOptions::default()),
@@ -63,7 +75,6 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         .map(|(mass, _)| mass)
         .collect();
     let wants = |table: TableArg| args.tables.contains(&table);
-    let weights = &args.weights;
 
     let ours = timed(
         "synthesizing our motions",
@@ -125,15 +136,8 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     let timing = timed("Table 5", wants(TableArg::Timing).then_some(()), |()| {
         eval_timing::evaluate(&truth, &masses, weights)
     })?;
-    let targets = eval_targets::check(eval_targets::Tables {
-        trajectories: trajectories.as_ref().map(|(rows, _)| rows.as_slice()),
-        variety: variety.as_ref(),
-        plausibility: plausibility.as_deref(),
-        hand_terms: hand_terms.as_ref(),
-        timing: timing.as_deref(),
-    });
-    let report = Report {
-        data: args.data.display().to_string(),
+    let mut report = Report {
+        data: data.display().to_string(),
         weights: weights.display().to_string(),
         seed: args.seed,
         sampler,
@@ -146,15 +150,32 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         plausibility,
         hand_terms,
         timing,
-        targets,
+        targets: Vec::new(),
     };
-    let markdown = markdown(&report);
+    report.targets = targets_of(&report);
+    publish(&report, args)
+}
+
+/// The targets the report's tables decide.
+fn targets_of(report: &Report) -> Vec<Target> {
+    eval_targets::check(eval_targets::Tables {
+        trajectories: report.trajectories.as_deref(),
+        variety: report.variety.as_ref(),
+        plausibility: report.plausibility.as_deref(),
+        hand_terms: report.hand_terms.as_ref(),
+        timing: report.timing.as_deref(),
+    })
+}
+
+/// Prints the report's Markdown, and writes it and the JSON where asked.
+fn publish(report: &Report, args: &EvalArgs) -> anyhow::Result<()> {
+    let markdown = markdown(report);
     print!("{markdown}");
     if let Some(path) = &args.out {
         write_atomic(path, markdown.as_bytes(), true)?;
     }
     if let Some(path) = &args.json {
-        write_atomic(path, &serde_json::to_vec_pretty(&report)?, true)?;
+        write_atomic(path, &serde_json::to_vec_pretty(report)?, true)?;
     }
     Ok(())
 }

@@ -14,13 +14,13 @@ use macs::core::metrics::{
     counts_for_touch,
 };
 use ndarray::Array3;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::eval_hand_terms::object_relative;
 use crate::eval_motions::OurMotions;
 
 /// One training mass of the cascade table.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct CascadeRow {
     mass_kg: f64,
     samples: usize,

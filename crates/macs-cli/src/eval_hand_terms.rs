@@ -7,6 +7,7 @@
 //! keypoint-acceleration magnitudes (relative to the object centre, the frame HandDiff works
 //! in) and those of the held-out clips.
 
+use std::borrow::Cow;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -18,16 +19,16 @@ use macs::core::metrics::{AccelerationPool, KeypointFrame};
 use macs::core::nets::{FrameKeypoints, HandGenerator};
 use macs::core::rotation::RigidTransform;
 use ndarray::Array3;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::eval_motions::OurMotions;
 use crate::network_files::read_network;
 
 /// One HandDiff variant of Table 3.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct HandTermsRow {
     /// "Ours", "Ours w/o L_vel", "Ours w/o L_acc".
-    pub variant: &'static str,
+    pub variant: Cow<'static, str>,
     /// acc. dist per training mass, m/s², in the order of `masses`.
     pub per_mass_m_s2: Vec<f64>,
     /// acc. dist over every mass, m/s².
@@ -35,7 +36,7 @@ pub struct HandTermsRow {
 }
 
 /// Table 3 with its masses.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct HandTerms {
     pub masses: Vec<f64>,
     pub rows: Vec<HandTermsRow>,
@@ -91,7 +92,7 @@ pub fn evaluate(
             .map(|(&m, truth)| Ok(pool_of(Some(m))?.hand_distance(truth)?))
             .collect::<anyhow::Result<Vec<f64>>>()?;
         anyhow::Ok(HandTermsRow {
-            variant,
+            variant: variant.into(),
             per_mass_m_s2,
             pooled_m_s2: pool_of(None)?.hand_distance(&truth_all)?,
         })

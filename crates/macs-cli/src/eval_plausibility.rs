@@ -4,6 +4,7 @@
 //! only in the fit), and the VAE and VAE-GAN baselines in place of TrajDiff and HandDiff,
 //! followed by the same ConNet and fit (`Pipeline::complete`) where `--weights` has them.
 
+use std::borrow::Cow;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -13,16 +14,16 @@ use macs::core::burn::tensor::Device;
 use macs::core::metrics::{FrameContact, Plausibility, PlausibilityTally, counts_for_touch};
 use macs::fit::{FitConfig, FitWeights};
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::eval_motions::OurMotions;
 use crate::eval_variety::{Generators, baseline_generators};
 
 /// One row of Table 2.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct PlausibilityRow {
     /// "Ours", "Ours w/o L_touch", "VAE", ...
-    pub method: &'static str,
+    pub method: Cow<'static, str>,
     /// Clips measured.
     pub clips: usize,
     /// m_col, m_dist, m_touch.
@@ -152,7 +153,7 @@ fn row(
         tally.add_clip(frames, *counts);
     }
     Ok(PlausibilityRow {
-        method,
+        method: method.into(),
         clips: measured.len(),
         plausibility: tally.report()?,
     })

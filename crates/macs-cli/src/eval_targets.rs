@@ -8,7 +8,7 @@
 
 use std::fmt::Write as _;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::eval_hand_terms::HandTerms;
 use crate::eval_plausibility::PlausibilityRow;
@@ -17,7 +17,7 @@ use crate::eval_traj::TrajRow;
 use crate::eval_variety::{VarietyReport, VarietyRow};
 
 /// One target and what the tables gave.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Target {
     /// What is asked, in words.
     pub target: String,
@@ -155,7 +155,7 @@ fn variety(report: &VarietyReport, targets: &mut Vec<Target>) {
             );
             let others: Vec<(&str, f64)> = baselines
                 .iter()
-                .filter_map(|b| measure(b).map(|v| (b.source, 100.0 * v / gt)))
+                .filter_map(|b| measure(b).map(|v| (&*b.source, 100.0 * v / gt)))
                 .collect();
             if !others.is_empty() {
                 let listed: Vec<String> = others
@@ -277,7 +277,7 @@ mod tests {
         m_touch: f64,
     ) -> PlausibilityRow {
         PlausibilityRow {
-            method,
+            method: method.into(),
             clips: 10,
             plausibility: Plausibility {
                 m_col_percent: m_col,

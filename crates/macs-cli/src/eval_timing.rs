@@ -15,12 +15,12 @@ use macs::core::data::Clip;
 use macs::core::metrics::{track_accelerations, wasserstein_1};
 use macs::core::nets::{MIN_RATIO_PATH_M, RatioNet, path_length, resample_path};
 use ndarray::Array2;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::network_files::read_network;
 
 /// Table 5 for one mass, or for all of them (`mass_kg` = `None`).
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct TimingRow {
     pub mass_kg: Option<f64>,
     /// Clips whose path is long enough to time.

@@ -14,13 +14,13 @@ use macs::core::glam::DVec3;
 use macs::core::metrics::{ObjectMotion, object_centres, track_accelerations, wasserstein_1};
 use macs::core::nets::TrajGenerator;
 use macs::core::rotation::RigidTransform;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::eval_motions::OurMotions;
 use crate::network_files::read_network;
 
 /// One training mass of the trajectory table.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct TrajRow {
     pub mass_kg: f64,
     pub samples: usize,

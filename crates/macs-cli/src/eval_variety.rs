@@ -6,6 +6,7 @@
 //! HandDiff, or a baseline pair in their place), and the keypoints HandDiff outputs are what the
 //! fit then follows.
 
+use std::borrow::Cow;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -24,7 +25,7 @@ use macs::core::nets::{
     load_weights, parse_config, recognizer_batch, trajectory_from_poses,
 };
 use macs::core::rotation::RigidTransform;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::eval_hand_terms::object_relative;
 use crate::eval_motions::OurMotions;
@@ -34,10 +35,10 @@ use crate::network_files::read_network;
 pub const PROBE_MASSES_KG: [f64; 2] = [1.0, 5.0];
 
 /// One source of motions in Table 1.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct VarietyRow {
     /// "GT", "Ours", "VAE", "VAE-GAN".
-    pub source: &'static str,
+    pub source: Cow<'static, str>,
     /// How many motions were measured.
     pub motions: usize,
     /// Hand synthesis: diversity and multimodality of the hand recogniser's features; `None`
@@ -59,21 +60,22 @@ pub struct VarietyRow {
 }
 
 /// The mass probe's result.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct MassProbe {
     /// Pairs judged (one per action and seed).
     pub pairs: usize,
     /// The judge picks the motion generated at 5.0 kg over the one at 1.0 kg, %.
     pub ours_percent: f64,
     /// The same judge on held-out ground truth, 2.0 vs 4.9 kg clips of one subject, action
-    /// and take: how good the judge itself is.
-    pub truth_percent: f64,
+    /// and take: how good the judge itself is. `None` when the held-out clips have no such
+    /// pair.
+    pub truth_percent: Option<f64>,
     /// Ground-truth pairs judged.
     pub truth_pairs: usize,
 }
 
 /// Table 1 and the mass probe.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct VarietyReport {
     pub rows: Vec<VarietyRow>,
     pub probe: MassProbe,
@@ -339,7 +341,7 @@ fn row(
     };
     let trajectory_accuracy = action_accuracy(trajectory.action_logits, labels)?;
     Ok(VarietyRow {
-        source,
+        source: source.into(),
         motions: actions.len(),
         hands,
         trajectory: variety(&feature_rows(trajectory.features)?, actions, options)?,
@@ -440,7 +442,7 @@ fn mass_probe(
         .filter_map(|light| find(light, 4.9).map(|heavy| (light, heavy)))
         .collect();
     let (truth_percent, truth_pairs) = if pairs.is_empty() {
-        (f64::NAN, 0)
+        (None, 0)
     } else {
         let judge = |clips: Vec<&Clip>| -> anyhow::Result<Vec<f64>> {
             let (seen, _) = recognise_clips(&judges.motion, &clips, device)?;
@@ -448,7 +450,7 @@ fn mass_probe(
         };
         let light = judge(pairs.iter().map(|p| p.0).collect())?;
         let heavy = judge(pairs.iter().map(|p| p.1).collect())?;
-        (heavier_choice_percent(&light, &heavy)?, pairs.len())
+        (Some(heavier_choice_percent(&light, &heavy)?), pairs.len())
     };
     Ok(MassProbe {
         pairs: scores[0].len(),
@@ -562,15 +564,23 @@ pub fn markdown(report: &VarietyReport) -> String {
         );
     }
     let probe = &report.probe;
-    let _ = writeln!(
+    let _ = write!(
         text,
         "\n## Mass probe (stands in for the user study)\n\n\
          A whole-motion recogniser trained on ground truth estimates each motion's mass; of {} pairs \
          generated at 1.0 and 5.0 kg with the same seed, it names the 5.0 kg motion heavier in \
-         **{:.1} %** (paper's participants: 92.8 %). On {} held-out ground-truth pairs (2.0 vs \
-         4.9 kg, same subject, action and take) the same judge is right in {:.1} %.",
-        probe.pairs, probe.ours_percent, probe.truth_pairs, probe.truth_percent
+         **{:.1} %** (paper's participants: 92.8 %).",
+        probe.pairs, probe.ours_percent,
     );
+    if let Some(truth) = probe.truth_percent {
+        let _ = write!(
+            text,
+            " On {} held-out ground-truth pairs (2.0 vs 4.9 kg, same subject, action and take) \
+             the same judge is right in {truth:.1} %.",
+            probe.truth_pairs
+        );
+    }
+    text.push('\n');
     text
 }
 

@@ -48,6 +48,15 @@ fn a_quick_evaluation_writes_every_table() {
     for target in targets {
         assert!(target["met"].is_boolean(), "{target}");
     }
+    // Rendered again from its own JSON, the report comes out the same: the Markdown byte for
+    // byte, the JSON to the last digit or so (serde_json's default float parsing is not
+    // correctly rounded, so a number can come back one unit in the last place off).
+    let again = run("eval --from-json results.json --out again.md --json again.json");
+    assert_eq!(again, markdown);
+    let read = |name: &str| std::fs::read_to_string(dir.path().join(name)).unwrap();
+    assert_eq!(read("again.md"), markdown);
+    let json = |name: &str| serde_json::from_str::<serde_json::Value>(&read(name)).unwrap();
+    assert_json_close(&json("results.json"), &json("again.json"), "$");
     let rows = report["plausibility"].as_array().unwrap();
     let methods: Vec<&str> = rows.iter().map(|r| r["method"].as_str().unwrap()).collect();
     assert_eq!(
@@ -93,6 +102,38 @@ fn a_quick_evaluation_writes_every_table() {
     assert!(timing.last().unwrap()["mass_kg"].is_null(), "a pooled row");
 }
 
+/// `a` and `b` have the same structure, strings and booleans, and numbers within 1e-12 of
+/// each other relatively.
+fn assert_json_close(a: &serde_json::Value, b: &serde_json::Value, at: &str) {
+    use serde_json::Value;
+    match (a, b) {
+        (Value::Number(x), Value::Number(y)) => {
+            let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
+            assert!(
+                (x - y).abs() <= 1e-12 * x.abs().max(y.abs()),
+                "{at}: {x} vs {y}"
+            );
+        }
+        (Value::Array(x), Value::Array(y)) => {
+            assert_eq!(x.len(), y.len(), "{at}");
+            for (i, (x, y)) in x.iter().zip(y).enumerate() {
+                assert_json_close(x, y, &format!("{at}[{i}]"));
+            }
+        }
+        (Value::Object(x), Value::Object(y)) => {
+            assert_eq!(
+                x.keys().collect::<Vec<_>>(),
+                y.keys().collect::<Vec<_>>(),
+                "{at}"
+            );
+            for (key, x) in x {
+                assert_json_close(x, &y[key], &format!("{at}.{key}"));
+            }
+        }
+        _ => assert_eq!(a, b, "{at}"),
+    }
+}
+
 #[test]
 fn an_evaluation_without_recognisers_says_how_to_get_them() {
     let dir = tempfile::tempdir().unwrap();
@@ -106,5 +147,14 @@ fn an_evaluation_without_recognisers_says_how_to_get_them() {
     let (ok, _, stderr) = macs(dir.path(), &eval);
     assert!(!ok);
     assert!(stderr.contains("macs train recognizers"), "{stderr}");
+    assert!(!dir.path().join("results.md").exists(), "no partial report");
+    std::fs::write(dir.path().join("broken.json"), "{\"data\": 3}").unwrap();
+    let render = args("eval --from-json broken.json --out results.md");
+    let (ok, _, stderr) = macs(dir.path(), &render);
+    assert!(!ok);
+    assert!(
+        stderr.contains("is not a `macs eval --json` report"),
+        "{stderr}"
+    );
     assert!(!dir.path().join("results.md").exists(), "no partial report");
 }

@@ -29,14 +29,14 @@
 use rand::SeedableRng;
 use rand::seq::index::sample;
 use rand_chacha::ChaCha8Rng;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::MetricsError;
 use crate::action::Action;
 use crate::seed::derive_seed;
 
 /// The sizes of the draws; the defaults are Action2Motion's (S_d = 200, S_l = 20, 20 repeats).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct DiversityOptions {
     /// S_d, the pairs of one diversity draw.
     pub diversity_pairs: usize,
@@ -60,7 +60,7 @@ impl Default for DiversityOptions {
 }
 
 /// A mean over repeated draws and the half-width of its 95 % confidence interval.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Spread {
     /// The mean over the draws.
     pub mean: f64,
@@ -82,7 +82,7 @@ impl Spread {
 }
 
 /// Diversity and multimodality of one set of motions.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Variety {
     /// Diversity: variation over the whole set.
     pub diversity: Spread,
