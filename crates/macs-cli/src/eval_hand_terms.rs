@@ -43,7 +43,7 @@ pub struct HandTerms {
 }
 
 /// The paper's Table 3: ours, w/o L_vel, w/o L_acc.
-const PAPER_TABLE_3: [(&str, f64); 3] = [
+pub const PAPER_TABLE_3: [(&str, f64); 3] = [
     ("Ours", 7.35),
     ("Ours w/o L_vel", 26.4),
     ("Ours w/o L_acc", 11.2),

@@ -31,7 +31,7 @@ pub struct PlausibilityRow {
 }
 
 /// The paper's Table 2: (method, m_col %, m_dist mm, m_touch %).
-const PAPER_TABLE_2: [(&str, f64, f64, f64); 5] = [
+pub const PAPER_TABLE_2: [(&str, f64, f64, f64); 5] = [
     ("Ours", 97.84, 0.041, 1.97),
     ("Ours w/o L_touch", 100.0, 0.0, 63.3),
     ("Ours w/o L_col", 38.41, 0.296, 1.88),

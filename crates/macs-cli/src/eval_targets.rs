@@ -10,8 +10,8 @@ use std::fmt::Write as _;
 
 use serde::{Deserialize, Serialize};
 
-use crate::eval_hand_terms::HandTerms;
-use crate::eval_plausibility::PlausibilityRow;
+use crate::eval_hand_terms::{HandTerms, PAPER_TABLE_3};
+use crate::eval_plausibility::{PAPER_TABLE_2, PlausibilityRow};
 use crate::eval_timing::TimingRow;
 use crate::eval_traj::TrajRow;
 use crate::eval_variety::{VarietyReport, VarietyRow};
@@ -65,8 +65,17 @@ fn push(targets: &mut Vec<Target>, target: &str, measured: String, met: bool) {
     });
 }
 
+/// The m_dist target: the paper's 0.041 mm, rounded up.
+const M_DIST_TARGET_MM: f64 = 0.05;
+
 /// Table 2: the paper's Ours row or better, and the fit's ablations in its direction.
 fn plausibility(rows: &[PlausibilityRow], targets: &mut Vec<Target>) {
+    let [
+        (_, paper_col, paper_dist, paper_touch),
+        (_, _, _, paper_touch_without),
+        (_, paper_col_without, paper_dist_without, _),
+        ..,
+    ] = PAPER_TABLE_2;
     let row = |method: &str| {
         rows.iter()
             .find(|r| r.method == method)
@@ -75,30 +84,32 @@ fn plausibility(rows: &[PlausibilityRow], targets: &mut Vec<Target>) {
     let Some(ours) = row("Ours") else { return };
     push(
         targets,
-        "m_col ≥ 97.84 % (Table 2)",
+        &format!("m_col ≥ {paper_col} % (Table 2)"),
         format!("{:.2} %", ours.m_col_percent),
-        ours.m_col_percent >= 97.84,
+        ours.m_col_percent >= paper_col,
     );
     if let Some(touch) = ours.m_touch_percent {
         push(
             targets,
-            "m_touch ≤ 1.97 % (Table 2)",
+            &format!("m_touch ≤ {paper_touch} % (Table 2)"),
             format!("{touch:.2} %"),
-            touch <= 1.97,
+            touch <= paper_touch,
         );
     }
     push(
         targets,
-        "m_dist ≤ 0.05 mm (Table 2)",
+        &format!("m_dist ≤ {M_DIST_TARGET_MM} mm (Table 2)"),
         format!("{:.3} mm", ours.m_dist_mm),
-        ours.m_dist_mm <= 0.05,
+        ours.m_dist_mm <= M_DIST_TARGET_MM,
     );
     if let Some(ablation) = row("Ours w/o L_touch")
         && let (Some(with), Some(without)) = (ours.m_touch_percent, ablation.m_touch_percent)
     {
         push(
             targets,
-            "without L_touch, m_touch rises (paper: 1.97 → 63.3 %)",
+            &format!(
+                "without L_touch, m_touch rises (paper: {paper_touch} → {paper_touch_without} %)"
+            ),
             format!("{with:.2} → {without:.2} %"),
             without > with,
         );
@@ -106,7 +117,7 @@ fn plausibility(rows: &[PlausibilityRow], targets: &mut Vec<Target>) {
     if let Some(ablation) = row("Ours w/o L_col") {
         push(
             targets,
-            "without L_col, m_col falls (paper: 97.84 → 38.41 %)",
+            &format!("without L_col, m_col falls (paper: {paper_col} → {paper_col_without} %)"),
             format!(
                 "{:.2} → {:.2} %",
                 ours.m_col_percent, ablation.m_col_percent
@@ -115,7 +126,7 @@ fn plausibility(rows: &[PlausibilityRow], targets: &mut Vec<Target>) {
         );
         push(
             targets,
-            "without L_col, m_dist rises (paper: 0.041 → 0.296 mm)",
+            &format!("without L_col, m_dist rises (paper: {paper_dist} → {paper_dist_without} mm)"),
             format!("{:.3} → {:.3} mm", ours.m_dist_mm, ablation.m_dist_mm),
             ablation.m_dist_mm > ours.m_dist_mm,
         );
@@ -190,12 +201,15 @@ fn hand_terms(terms: &HandTerms, targets: &mut Vec<Target>) {
             .map(|r| r.pooled_m_s2)
     };
     let Some(ours) = pooled("Ours") else { return };
-    for (variant, paper) in [("Ours w/o L_vel", "26.4"), ("Ours w/o L_acc", "11.2")] {
+    let [(_, paper_ours), ablations @ ..] = PAPER_TABLE_3;
+    for (variant, paper) in ablations {
         if let Some(ablation) = pooled(variant) {
             let term = variant.trim_start_matches("Ours w/o ");
             push(
                 targets,
-                &format!("without {term}, acc. dist rises (Table 3, paper: 7.35 → {paper})"),
+                &format!(
+                    "without {term}, acc. dist rises (Table 3, paper: {paper_ours} → {paper})"
+                ),
                 format!("{ours:.3} → {ablation:.3} m/s²"),
                 ablation > ours,
             );

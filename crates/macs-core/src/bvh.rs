@@ -635,13 +635,15 @@ mod tests {
             let points = random_points(&mut rng, n);
             let bvh = Bvh::build(&point_boxes(&points));
             for q in random_points(&mut rng, 200) {
-                let q = q * 2.0;
-                let got = bvh
-                    .nearest(q, |i| points[i as usize].distance_squared(q))
-                    .unwrap();
-                let (id, d) = brute_nearest(&points, q);
-                assert_eq!(got.distance_squared, d);
-                assert_eq!(got.primitive, id);
+                // Around the points, and far away and tiny: 1e6 to 1e30 times their spread.
+                for q in [q * 2.0, q * 1e6, q * 1e30, q * 1e-12] {
+                    let got = bvh
+                        .nearest(q, |i| points[i as usize].distance_squared(q))
+                        .unwrap();
+                    let (id, d) = brute_nearest(&points, q);
+                    assert_eq!(got.distance_squared, d);
+                    assert_eq!(got.primitive, id);
+                }
             }
         }
     }
@@ -751,22 +753,6 @@ mod tests {
             assert_eq!(popped.distance_squared, f64::from(i));
         }
         assert!(stack.pop().is_none());
-    }
-
-    #[test]
-    fn nearest_matches_brute_force_far_away_and_at_extreme_scales() {
-        let mut rng = ChaCha8Rng::seed_from_u64(5);
-        let points = random_points(&mut rng, 300);
-        let bvh = Bvh::build(&point_boxes(&points));
-        for q in random_points(&mut rng, 100) {
-            for q in [q * 1e6, q * 1e30, q * 1e-12] {
-                let got = bvh
-                    .nearest(q, |i| points[i as usize].distance_squared(q))
-                    .unwrap();
-                let want = brute_nearest(&points, q);
-                assert_eq!((got.primitive, got.distance_squared), want);
-            }
-        }
     }
 
     #[test]
