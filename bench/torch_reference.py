@@ -7,7 +7,9 @@ The networks here are written from the Rust model code, not from any other imple
   nearest x2 up-sampling cut to the skip's length, concatenated skips, GroupNorm -> SiLU ->
   k = 3 output convolution);
 - `ResBlock` mirrors `residual1d.rs` (GroupNorm -> SiLU -> conv k3, + Linear(SiLU(e)) per
-  channel, GroupNorm -> SiLU -> conv k3, 1x1 shortcut when the width changes);
+  channel, GroupNorm -> SiLU -> conv k3, 1x1 shortcut when the width changes; TrajDiff's
+  blocks since v4 scale and shift instead: GroupNorm(h) * (1 + s) + b, with s and b from one
+  Linear(SiLU(e)) of twice the width);
 - `StepConditionEmbedding` mirrors `embedding.rs` (sinusoid of width C -> Linear 4C -> SiLU ->
   Linear 4C, plus Linear(7 -> 4C) of the condition);
 - the losses mirror `traj_loss.rs` / `hand_loss.rs` / `motion_terms.rs` (L_simple + lambda_geo(t)
@@ -16,7 +18,7 @@ The networks here are written from the Rust model code, not from any other imple
 
 Weights are random (PyTorch's default init); only shapes and operations matter for time.
 It prints one JSON object per line: the parameter count of each network (to check against
-ours: TrajDiff 793 621, HandDiff Temporal1d C = 128: 3 232 510) and the median time of each
+ours: TrajDiff 925 205, HandDiff Temporal1d C = 128: 3 232 510) and the median time of each
 measured step. `bench/compare.sh` runs it beside our criterion benches.
 """
 
@@ -89,19 +91,26 @@ class StepConditionEmbedding(nn.Module):
 
 
 class ResBlock(nn.Module):
-    def __init__(self, cin, cout, emb, groups, padding):
+    def __init__(self, cin, cout, emb, groups, padding, scale_shift):
         super().__init__()
         self.norm_in = nn.GroupNorm(groups, cin)
         self.conv_in = conv3(cin, cout, padding)
-        self.embedding = nn.Linear(emb, cout)
+        self.scale_shift = scale_shift
+        self.embedding = nn.Linear(emb, 2 * cout if scale_shift else cout)
         self.norm_out = nn.GroupNorm(groups, cout)
         self.conv_out = conv3(cout, cout, padding)
         self.shortcut = nn.Conv1d(cin, cout, 1) if cin != cout else None
 
     def forward(self, x, e):
         h = self.conv_in(F.silu(self.norm_in(x)))  # [batch, out, L]
-        h = h + self.embedding(F.silu(e))[:, :, None]  # [batch, out, L]
-        h = self.conv_out(F.silu(self.norm_out(h)))  # [batch, out, L]
+        projected = self.embedding(F.silu(e))[:, :, None]  # [batch, out or 2 out, 1]
+        if self.scale_shift:
+            scale, shift = projected.chunk(2, dim=1)  # [batch, out, 1] each
+            h = self.norm_out(h)
+            h = h * scale + h + shift  # [batch, out, L]
+        else:
+            h = self.norm_out(h + projected)  # [batch, out, L]
+        h = self.conv_out(F.silu(h))  # [batch, out, L]
         skip = self.shortcut(x) if self.shortcut is not None else x
         return h + skip
 
@@ -112,20 +121,21 @@ def upsample_to(x, skip):
 
 
 class UNet1d(nn.Module):
-    def __init__(self, cin, cout, c, groups=8, padding="edge"):
+    def __init__(self, cin, cout, c, groups=8, padding="edge", scale_shift=False):
         super().__init__()
         e = 4 * c
+        block = lambda i, o: ResBlock(i, o, e, groups, padding, scale_shift)  # noqa: E731
         self.embedding = StepConditionEmbedding(c, e)
         self.input = conv3(cin, c, padding)
-        self.level0 = ResBlock(c, c, e, groups, padding)
+        self.level0 = block(c, c)
         self.down0 = conv3(c, c, padding, stride=2)
-        self.level1 = ResBlock(c, 2 * c, e, groups, padding)
+        self.level1 = block(c, 2 * c)
         self.down1 = conv3(2 * c, 2 * c, padding, stride=2)
-        self.middle = ResBlock(2 * c, 2 * c, e, groups, padding)
+        self.middle = block(2 * c, 2 * c)
         self.up_conv1 = conv3(2 * c, 2 * c, padding)
-        self.up1 = ResBlock(4 * c, 2 * c, e, groups, padding)
+        self.up1 = block(4 * c, 2 * c)
         self.up_conv0 = conv3(2 * c, c, padding)
-        self.up0 = ResBlock(2 * c, c, e, groups, padding)
+        self.up0 = block(2 * c, c)
         self.out_norm = nn.GroupNorm(groups, c)
         self.output = conv3(c, cout, padding)
 
@@ -145,7 +155,7 @@ class UNet1d(nn.Module):
 class TrajDiff(nn.Module):
     def __init__(self, c=64, padding="edge"):
         super().__init__()
-        self.unet = UNet1d(TRAJ_CHANNELS, TRAJ_CHANNELS, c, padding=padding)
+        self.unet = UNet1d(TRAJ_CHANNELS, TRAJ_CHANNELS, c, padding=padding, scale_shift=True)
 
     def forward(self, x_t, t, condition, _trajectory=None):
         return self.unet(x_t, t, condition)

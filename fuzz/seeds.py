@@ -70,6 +70,6 @@ write("dataset", "manifest.json", json.dumps(manifest))
 
 # Weights: selector byte (network << 1 | half), then the mutated half. Configs only: the
 # weight files are megabytes, which libFuzzer mutates poorly.
-for index, name in enumerate(["traj", "hand", "contact", "ratio"]):
+for index, name in enumerate(["traj", "hand", "contact", "ratio", "traj_no_mass"]):
     config = (Path(__file__).parent.parent / "assets/weights" / name / "config.json").read_bytes()
     write("weights", f"{name}_config.bin", bytes([index << 1]) + config)

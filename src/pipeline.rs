@@ -4,7 +4,7 @@ use std::ops::ControlFlow;
 use std::time::Instant;
 
 use macs_core::burn::tensor::Device;
-use macs_core::diffusion::{DdimOptions, DdpmOptions, Sampler};
+use macs_core::diffusion::{DdimOptions, DdpmOptions, GuidanceScale, Sampler};
 use macs_core::glam::DVec3;
 use macs_core::hand::HandModel;
 use macs_core::nets::{
@@ -102,6 +102,32 @@ impl Pipeline {
     #[must_use]
     pub fn with_fit(self, fit: FitConfig) -> Self {
         Self { fit, ..self }
+    }
+
+    /// This pipeline with the object trajectories guided towards the mass by `scale` (see
+    /// [`TrajGenerator::with_guidance_scale`]; [`GuidanceScale::OFF`] samples the
+    /// mass-conditioned TrajDiff alone).
+    ///
+    /// # Errors
+    ///
+    /// [`PipelineError::Network`] for a guiding weight when the trajectory generator has no
+    /// mass-free model attached.
+    pub fn with_mass_guidance(self, scale: GuidanceScale) -> Result<Self, PipelineError> {
+        let trajectories = self.trajectories.with_guidance_scale(scale)?;
+        Ok(Self {
+            trajectories,
+            ..self
+        })
+    }
+
+    /// The trajectory generator (TrajDiff, and its guidance).
+    pub fn trajectory_generator(&self) -> &TrajGenerator {
+        &self.trajectories
+    }
+
+    /// The hand generator (HandDiff).
+    pub fn hand_generator(&self) -> &HandGenerator {
+        &self.hands
     }
 
     /// The fit settings in use.

@@ -6,6 +6,7 @@
 //! tensor against the config; a mismatch is an error, not a silently different model.
 
 use macs_core::burn::tensor::Device;
+use macs_core::diffusion::GuidanceScale;
 use macs_core::nets::{ContactPredictor, HandGenerator, NetError, RatioNet, TrajGenerator};
 
 /// One shipped network's files.
@@ -30,15 +31,27 @@ macro_rules! shipped {
 }
 
 const TRAJ: NetworkFiles = shipped!("traj");
+const TRAJ_NO_MASS: NetworkFiles = shipped!("traj_no_mass");
 const HAND: NetworkFiles = shipped!("hand");
 const CONTACT: NetworkFiles = shipped!("contact");
 const RATIO: NetworkFiles = shipped!("ratio");
 
-/// The four shipped networks' files, for tools that handle them as bytes (the fuzz targets
-/// pair a mutated file with its valid partner).
-pub const FILES: [NetworkFiles; 4] = [TRAJ, HAND, CONTACT, RATIO];
+/// The shipped networks' files, for tools that handle them as bytes (the fuzz targets pair a
+/// mutated file with its valid partner).
+pub const FILES: [NetworkFiles; 5] = [TRAJ, HAND, CONTACT, RATIO, TRAJ_NO_MASS];
 
-/// The shipped TrajDiff: object trajectories from mass and action.
+/// How far the shipped TrajDiff follows the mass beyond its own prediction, guided by the
+/// shipped mass-free TrajDiff (see [`Guided`](macs_core::diffusion::Guided)).
+///
+/// 1 (off): with the v4 pair, w = 1.5 matched the held-out clips' accelerations better at
+/// 0.175, 3.6, 3.9 and 4.9 kg (acc. dist 1.78 → 1.52 at 0.175 kg, 0.26 → 0.23 at 4.9) but
+/// worse at 2 kg (0.48 → 0.51), the mass the model already follows least, and it doubles
+/// TrajDiff's cost (BENCHMARKS.md). It is a per-use choice (`macs generate --mass-guidance`).
+pub const DEFAULT_MASS_GUIDANCE: f32 = 1.0;
+
+/// The shipped TrajDiff: object trajectories from mass and action, guided by the shipped
+/// mass-free TrajDiff at [`DEFAULT_MASS_GUIDANCE`] (change it with
+/// [`TrajGenerator::with_guidance_scale`]).
 ///
 /// # Errors
 ///
@@ -56,7 +69,19 @@ pub const FILES: [NetworkFiles; 4] = [TRAJ, HAND, CONTACT, RATIO];
 /// # Ok::<(), macs::core::nets::NetError>(())
 /// ```
 pub fn trajectory_generator(device: &Device) -> Result<TrajGenerator, NetError> {
-    TrajGenerator::load(TRAJ.config_json, TRAJ.weights, device)
+    let scale = GuidanceScale::new(DEFAULT_MASS_GUIDANCE)?;
+    TrajGenerator::load(TRAJ.config_json, TRAJ.weights, device)?
+        .with_mass_guidance(mass_free_trajectory_generator(device)?, scale)
+}
+
+/// The shipped TrajDiff trained without mass (the ablation of the paper's Table 4), which
+/// guides [`trajectory_generator`].
+///
+/// # Errors
+///
+/// [`NetError`] if the embedded files do not load.
+pub fn mass_free_trajectory_generator(device: &Device) -> Result<TrajGenerator, NetError> {
+    TrajGenerator::load(TRAJ_NO_MASS.config_json, TRAJ_NO_MASS.weights, device)
 }
 
 /// The shipped RatioNet: the mass-dependent timing of a drawn path ([`RatioNet::ntt`]).

@@ -43,6 +43,41 @@ fn the_shipped_trajectory_model_samples_reproducibly() {
 }
 
 #[test]
+fn the_shipped_mass_free_model_guides_the_trajectories() {
+    use macs::core::diffusion::GuidanceScale;
+    let device = Device::flex();
+    let free = macs::weights::mass_free_trajectory_generator(&device).unwrap();
+    assert!(!free.config().mass_conditioned);
+    let shipped = macs::weights::trajectory_generator(&device).unwrap();
+    assert_eq!(
+        shipped.mass_guidance().weight(),
+        macs::weights::DEFAULT_MASS_GUIDANCE
+    );
+    let fast = Sampler::Ddim(DdimOptions {
+        sampling_steps: 5,
+        ..DdimOptions::default()
+    });
+    let draw = |generator: &macs::core::nets::TrajGenerator, mass_kg| {
+        let request = MotionRequest {
+            mass_kg,
+            action: Some(Action::Pass),
+        };
+        generator
+            .sample(&[request], 60, 11, &fast, &device)
+            .unwrap()
+            .into_data()
+    };
+    // The free model does not see the mass; guidance at w = 0 is that model.
+    assert_eq!(draw(&free, 0.175), draw(&free, 4.9));
+    let scaled = |weight| {
+        let scale = GuidanceScale::new(weight).unwrap();
+        shipped.clone().with_guidance_scale(scale).unwrap()
+    };
+    assert_eq!(draw(&scaled(0.0), 0.5), draw(&free, 0.5));
+    assert_ne!(draw(&scaled(1.0), 0.5), draw(&scaled(2.0), 0.5));
+}
+
+#[test]
 fn the_shipped_ratio_net_moves_a_heavy_object_off_slower() {
     let device = Device::flex();
     let net = macs::weights::ratio_net(&device).unwrap();

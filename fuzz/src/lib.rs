@@ -81,7 +81,7 @@ pub fn weights(data: &[u8]) {
         (network.config_json, bytes)
     };
     let _ = match network.name {
-        "traj" => TrajGenerator::load(config, weights, &device).map(drop),
+        "traj" | "traj_no_mass" => TrajGenerator::load(config, weights, &device).map(drop),
         "hand" => HandGenerator::load(config, weights, &device).map(drop),
         "contact" => ContactPredictor::load(config, weights, &device).map(drop),
         _ => RatioNet::load(config, weights, &device).map(drop),

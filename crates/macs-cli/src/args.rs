@@ -59,6 +59,13 @@ pub struct GenerateArgs {
     /// fast (strided DDIM, interactive) or ddpm (all steps, the paper's).
     #[arg(long, value_enum, default_value_t = SamplerArg::Fast)]
     pub sampler: SamplerArg,
+    /// How far the object's trajectory follows the mass (classifier-free guidance by the
+    /// shipped mass-free TrajDiff): 1 is the mass-conditioned model alone, larger values
+    /// exaggerate the mass's effect, 0 ignores the mass; twice TrajDiff's time, and nothing
+    /// to guide with --trajectory. Default: the shipped setting (1,
+    /// `macs::weights::DEFAULT_MASS_GUIDANCE`).
+    #[arg(long)]
+    pub mass_guidance: Option<f32>,
     /// Output file (.glb, .json or .npz); with --count, a directory for clip_NNNNNN files.
     #[arg(long)]
     pub out: PathBuf,
@@ -128,6 +135,10 @@ pub struct EvalArgs {
     /// The reverse process.
     #[arg(long, value_enum, default_value_t = SamplerArg::Ddpm)]
     pub sampler: SamplerArg,
+    /// TrajDiff's mass guidance by traj_no_mass/ (from --weights, else the shipped one), as
+    /// `macs generate --mass-guidance`; default: the shipped setting.
+    #[arg(long)]
+    pub mass_guidance: Option<f32>,
     /// Which tables to compute (comma-separated); all by default. Networks missing from
     /// --weights are the shipped ones.
     #[arg(long, value_enum, value_delimiter = ',', default_values_t = TableArg::ALL)]
@@ -257,6 +268,11 @@ pub struct TrainArgs {
     /// or zeros.
     #[arg(long, value_enum, default_value_t = PaddingArg::Edge)]
     pub frame_padding: PaddingArg,
+    /// How TrajDiff's residual blocks take the step, mass and action: a gain and an offset
+    /// on the normalised features (the default since the v4 weights: it follows the mass
+    /// closer, BENCHMARKS.md), or an offset alone (v3 and before).
+    #[arg(long, value_enum, default_value_t = ConditioningArg::ScaleShift)]
+    pub traj_conditioning: ConditioningArg,
     /// Print a JSON summary instead of text.
     #[arg(long)]
     pub json: bool,
@@ -287,6 +303,15 @@ pub enum PaddingArg {
     Zeros,
     /// The first and last frame repeated.
     Edge,
+}
+
+/// How a residual block takes its embedding.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ConditioningArg {
+    /// Added to the features.
+    Shift,
+    /// Scales and shifts the normalised features.
+    ScaleShift,
 }
 
 /// A network on the command line.

@@ -11,7 +11,7 @@
 use anyhow::Context;
 use macs::SamplerChoice;
 use macs::core::data::{Clip, Split};
-use macs::core::diffusion::{DdimOptions, Sampler};
+use macs::core::diffusion::{DdimOptions, GuidanceScale, Sampler};
 use macs::core::export::write_atomic;
 use macs::core::metrics::{DiversityOptions, group_by_mass};
 use serde::{Deserialize, Serialize};
@@ -70,6 +70,11 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         SamplerArg::Fast => SamplerChoice::Fast,
     };
     let samples = if args.quick { 1 } else { args.samples };
+    let guidance = args
+        .mass_guidance
+        .map(GuidanceScale::new)
+        .transpose()
+        .context("--mass-guidance")?;
     let masses: Vec<f64> = group_by_mass(&truth, Clip::mass_kg)
         .into_iter()
         .map(|(mass, _)| mass)
@@ -88,7 +93,10 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         .into_iter()
         .any(wants)
         .then_some(()),
-        |()| OurMotions::synthesize(weights, &masses, (samples, args.seed, choice)),
+        |()| {
+            let networks = (weights.as_path(), guidance);
+            OurMotions::synthesize(networks, &masses, (samples, args.seed, choice))
+        },
     )?;
     let ours = ours.as_ref();
     let ours_for = |table: TableArg| ours.filter(|_| wants(table));

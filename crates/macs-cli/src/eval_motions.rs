@@ -8,6 +8,7 @@ use std::path::Path;
 use anyhow::Context;
 use macs::core::action::Action;
 use macs::core::burn::tensor::Device;
+use macs::core::diffusion::GuidanceScale;
 use macs::core::nets::{ContactPredictor, HandGenerator, MotionRequest, RatioNet, TrajGenerator};
 use macs::core::rotation::RigidTransform;
 use macs::{Motion, Pipeline, Request, SamplerChoice};
@@ -30,11 +31,11 @@ impl OurMotions {
     /// Synthesizes `samples` motions (seeds from `seed`) for every mass of `masses` and every
     /// action, on all cores, with a progress bar on stderr.
     pub fn synthesize(
-        weights: &Path,
+        (weights, guidance): (&Path, Option<GuidanceScale>),
         masses: &[f64],
         settings: (usize, u64, SamplerChoice),
     ) -> anyhow::Result<OurMotions> {
-        let (pipeline, sources) = load_pipeline(weights)?;
+        let (pipeline, sources) = load_pipeline(weights, guidance)?;
         let requests = request_grid(masses, settings);
         let bar = crate::progress::bar(requests.len(), "motions")?;
         let motions = requests
@@ -111,8 +112,12 @@ pub fn request_grid(
 }
 
 /// The pipeline with each network from `dir/<name>/` where it has `weights.bpk`, else the
-/// shipped one; also says which came from where.
-pub fn load_pipeline(dir: &Path) -> anyhow::Result<(Pipeline, Vec<String>)> {
+/// shipped one, TrajDiff guided by `traj_no_mass` at `guidance` (the shipped setting when
+/// `None`); also says which came from where.
+pub fn load_pipeline(
+    dir: &Path,
+    guidance: Option<GuidanceScale>,
+) -> anyhow::Result<(Pipeline, Vec<String>)> {
     let device = Device::flex();
     let mut sources = Vec::new();
     let mut files = |name: &str| -> anyhow::Result<Option<(Vec<u8>, Vec<u8>)>> {
@@ -123,10 +128,16 @@ pub fn load_pipeline(dir: &Path) -> anyhow::Result<(Pipeline, Vec<String>)> {
         });
         Ok(files)
     };
+    let scale = match guidance {
+        Some(scale) => scale,
+        None => GuidanceScale::new(macs::weights::DEFAULT_MASS_GUIDANCE)?,
+    };
+    let free = mass_free_generator(&files("traj_no_mass")?, &device)?;
     let trajectories = match files("traj")? {
         Some((config, weights)) => TrajGenerator::load(&config, &weights, &device)?,
         None => macs::weights::trajectory_generator(&device)?,
-    };
+    }
+    .with_mass_guidance(free, scale)?;
     let hands = match files("hand")? {
         Some((config, weights)) => HandGenerator::load(&config, &weights, &device)?,
         None => macs::weights::hand_generator(&device)?,
@@ -137,5 +148,18 @@ pub fn load_pipeline(dir: &Path) -> anyhow::Result<(Pipeline, Vec<String>)> {
     };
     let timing: RatioNet = macs::weights::ratio_net(&device)?;
     let pipeline = Pipeline::new(trajectories, hands, contacts, timing, device)?;
+    sources.push(format!("mass guidance {}", scale.weight()));
     Ok((pipeline, sources))
+}
+
+/// TrajDiff trained without mass from `files` (a folder's `traj_no_mass`), else the shipped one.
+pub fn mass_free_generator(
+    files: &Option<(Vec<u8>, Vec<u8>)>,
+    device: &Device,
+) -> anyhow::Result<TrajGenerator> {
+    Ok(match files {
+        Some((config, weights)) => TrajGenerator::load(config, weights, device)
+            .context("loading traj_no_mass (the mass-free TrajDiff)")?,
+        None => macs::weights::mass_free_trajectory_generator(device)?,
+    })
 }

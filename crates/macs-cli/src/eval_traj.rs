@@ -6,17 +6,15 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use anyhow::Context;
 use macs::core::burn::tensor::Device;
 use macs::core::data::Clip;
 use macs::core::diffusion::Sampler;
 use macs::core::glam::DVec3;
 use macs::core::metrics::{ObjectMotion, object_centres, track_accelerations, wasserstein_1};
-use macs::core::nets::TrajGenerator;
 use macs::core::rotation::RigidTransform;
 use serde::{Deserialize, Serialize};
 
-use crate::eval_motions::OurMotions;
+use crate::eval_motions::{OurMotions, mass_free_generator};
 use crate::network_files::read_network;
 
 /// One training mass of the trajectory table.
@@ -31,7 +29,8 @@ pub struct TrajRow {
     pub generated_peak_acceleration_m_s2: f64,
     /// W1 between the pooled object-acceleration magnitudes, m/s².
     pub acc_dist_m_s2: f64,
-    /// The same for the model trained without mass conditioning, when it was given.
+    /// The same for the model trained without mass conditioning (`None` only in reports from
+    /// before that model shipped).
     pub acc_dist_no_mass_m_s2: Option<f64>,
 }
 
@@ -42,8 +41,9 @@ pub struct AccelerationPools {
     pub ours_m_s2: Vec<f64>,
 }
 
-/// The trajectory table of the trajectories of `ours`, and of `weights/traj_no_mass` (drawn
-/// with `seed` for the same conditions) for the last column when it is there.
+/// The trajectory table of the trajectories of `ours`, and for the last column of
+/// `weights/traj_no_mass` (the shipped one when absent) drawn with `seed` for the same
+/// conditions.
 pub fn evaluate(
     truth: &[Clip],
     masses: &[f64],
@@ -59,14 +59,10 @@ pub fn evaluate(
         poses.iter().map(|pose| pose.translation).collect()
     };
     let generated: Vec<Vec<DVec3>> = ours.tracks().into_iter().map(centres).collect();
-    let generated_no_mass: Option<Vec<Vec<DVec3>>> = match read_network(weights, "traj_no_mass")? {
-        Some((config, bytes)) => {
-            let model = TrajGenerator::load(&config, &bytes, &device)
-                .with_context(|| format!("loading {}", weights.join("traj_no_mass").display()))?;
-            let sample = model.sample(&requests, frames, seed, &sampler, &device)?;
-            Some(model.poses(sample)?.iter().map(|t| centres(t)).collect())
-        }
-        None => None,
+    let generated_no_mass: Vec<Vec<DVec3>> = {
+        let model = mass_free_generator(&read_network(weights, "traj_no_mass")?, &device)?;
+        let sample = model.sample(&requests, frames, seed, &sampler, &device)?;
+        model.poses(sample)?.iter().map(|t| centres(t)).collect()
     };
 
     let (mut rows, mut pools) = (Vec::new(), Vec::new());
@@ -87,13 +83,8 @@ pub fn evaluate(
         let ours = of_mass(&generated);
         let (truth_motion, truth_acc) = summarise(&truth_tracks, fps)?;
         let (our_motion, our_acc) = summarise(&ours, fps)?;
-        let acc_dist_no_mass = match &generated_no_mass {
-            Some(tracks) => Some(wasserstein_1(
-                &summarise(&of_mass(tracks), fps)?.1,
-                &truth_acc,
-            )?),
-            None => None,
-        };
+        let acc_dist_no_mass =
+            wasserstein_1(&summarise(&of_mass(&generated_no_mass), fps)?.1, &truth_acc)?;
         rows.push(TrajRow {
             mass_kg: mass,
             samples: ours.len(),
@@ -103,7 +94,7 @@ pub fn evaluate(
             truth_peak_acceleration_m_s2: truth_motion.peak_held_acceleration_m_s2,
             generated_peak_acceleration_m_s2: our_motion.peak_held_acceleration_m_s2,
             acc_dist_m_s2: wasserstein_1(&our_acc, &truth_acc)?,
-            acc_dist_no_mass_m_s2: acc_dist_no_mass,
+            acc_dist_no_mass_m_s2: Some(acc_dist_no_mass),
         });
         pools.push(AccelerationPools {
             mass_kg: mass,

@@ -312,7 +312,7 @@ pub fn evaluate(
     }
     let probe = mass_probe(
         &judges,
-        &diffusion_generators(settings)?,
+        &diffusion_generators(ours, settings.sampler),
         truth,
         radius_m,
         settings,
@@ -365,21 +365,14 @@ fn generated_by(ours: &OurMotions, requests: Vec<MotionRequest>) -> Generated {
     }
 }
 
-fn diffusion_generators(settings: &VarietySettings) -> anyhow::Result<Generators> {
-    let device = Device::flex();
-    let traj = match read_network(settings.weights, "traj")? {
-        Some((config, weights)) => TrajGenerator::load(&config, &weights, &device)?,
-        None => macs::weights::trajectory_generator(&device)?,
-    };
-    let hands = match read_network(settings.weights, "hand")? {
-        Some((config, weights)) => HandGenerator::load(&config, &weights, &device)?,
-        None => macs::weights::hand_generator(&device)?,
-    };
-    Ok(Generators::Diffusion(
-        Box::new(traj),
-        Box::new(hands),
-        settings.sampler,
-    ))
+/// The networks of `ours`'s pipeline (TrajDiff with its guidance, HandDiff), to draw more.
+fn diffusion_generators(ours: &OurMotions, sampler: Sampler) -> Generators {
+    let pipeline = &ours.pipeline;
+    Generators::Diffusion(
+        Box::new(pipeline.trajectory_generator().clone()),
+        Box::new(pipeline.hand_generator().clone()),
+        sampler,
+    )
 }
 
 /// The baseline pair `<kind>_traj` and `<kind>_hand` from `dir`, if both are there.

@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
 use indicatif::ProgressBar;
+use macs::core::diffusion::GuidanceScale;
 use macs::core::export::check_writable;
 use macs::export::{MotionRecord, write_glb};
 use macs::{Motion, ObjectShape, Pipeline, Request, SamplerChoice, StageTimings, read_drawn_path};
@@ -27,6 +28,11 @@ struct ClipSummary {
 
 pub fn run(args: &GenerateArgs) -> anyhow::Result<()> {
     let template = request(args)?;
+    let guidance = args
+        .mass_guidance
+        .map(GuidanceScale::new)
+        .transpose()
+        .context("--mass-guidance")?;
     let shard = Shard::parse(args.shard.as_deref())?;
     let batch = args.count > 1 || args.shard.is_some();
     let format = match (batch, args.format) {
@@ -90,7 +96,10 @@ pub fn run(args: &GenerateArgs) -> anyhow::Result<()> {
         }
         jobs
     };
-    let pipeline = Pipeline::load_default().context("loading the shipped networks")?;
+    let mut pipeline = Pipeline::load_default().context("loading the shipped networks")?;
+    if let Some(scale) = guidance {
+        pipeline = pipeline.with_mass_guidance(scale)?;
+    }
     let bar = progress(jobs.len(), batch)?;
     let summaries = jobs
         .par_iter()

@@ -8,9 +8,9 @@ use macs::core::burn::tensor::Device;
 use macs::core::data::Split;
 use macs::core::diffusion::Prediction;
 use macs::core::nets::{
-    BaselineConfig, BaselineKind, BaselineTarget, BaselineTraining, ConNetConfig, ContactDataStats,
-    ContactTraining, FramePadding, HandArchitecture, HandDataStats, HandDiffConfig,
-    HandLossWeights, HandTraining, RatioNetConfig, RatioTraining, RecognizerConfig,
+    BaselineConfig, BaselineKind, BaselineTarget, BaselineTraining, BlockConditioning,
+    ConNetConfig, ContactDataStats, ContactTraining, FramePadding, HandArchitecture, HandDataStats,
+    HandDiffConfig, HandLossWeights, HandTraining, RatioNetConfig, RatioTraining, RecognizerConfig,
     RecognizerInput, RecognizerTraining, Trainable, TrajDataStats, TrajDiffConfig, TrajLossWeights,
     TrajTraining,
 };
@@ -19,7 +19,8 @@ use macs::core::training::{LossLog, RunSettings, RunSummary, StepReport, train};
 use BaselineTarget::{Hands, Trajectory};
 
 use crate::args::{
-    DeviceArg, HandArchArg, LossTermArg, ModelArg, PaddingArg, PredictArg, TrainArgs,
+    ConditioningArg, DeviceArg, HandArchArg, LossTermArg, ModelArg, PaddingArg, PredictArg,
+    TrainArgs,
 };
 use crate::clips::load_clips;
 use crate::plot::plot_losses;
@@ -153,6 +154,10 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
         PaddingArg::Zeros => FramePadding::Zeros,
         PaddingArg::Edge => FramePadding::Edge,
     };
+    let traj_conditioning = match args.traj_conditioning {
+        ConditioningArg::Shift => BlockConditioning::Shift,
+        ConditioningArg::ScaleShift => BlockConditioning::ScaleShift,
+    };
     // A term's weight, or 0 when --without names it.
     let kept = |term: LossTermArg, weight: f64| {
         if args.without.contains(&term) {
@@ -170,7 +175,8 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
                     .with_seed(args.seed)
                     .with_mass_conditioned(!args.no_mass)
                     .with_prediction(prediction)
-                    .with_frame_padding(frame_padding);
+                    .with_frame_padding(frame_padding)
+                    .with_block_conditioning(traj_conditioning);
                 let paper = TrajLossWeights::new();
                 let weights = TrajLossWeights {
                     vel: kept(LossTermArg::Vel, paper.vel),

@@ -40,23 +40,22 @@ fn a_quick_evaluation_writes_every_table() {
     let report: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.path().join("results.json")).unwrap()).unwrap();
     // The verdict comes first and covers the targets the measured tables decide: Table 2's
-    // three and its ablations' three, Table 1's eight and the probe, Table 5's. Tables 3 and
-    // 4 have none here: their ablations (hand_no_vel, traj_no_mass) were not trained.
+    // three and its ablations' three, Table 1's eight and the probe, Table 4's (traj_no_mass
+    // ships) and Table 5's. Table 3 has none here: its ablations (hand_no_vel, hand_no_acc)
+    // are not shipped.
     assert!(markdown.find("## Targets").unwrap() < markdown.find("## Table 4").unwrap());
     let targets = report["targets"].as_array().unwrap();
-    assert_eq!(targets.len(), 6 + 9 + 1, "{targets:#?}");
+    assert_eq!(targets.len(), 6 + 9 + 1 + 1, "{targets:#?}");
     for target in targets {
         assert!(target["met"].is_boolean(), "{target}");
     }
-    // Rendered again from its own JSON, the report comes out the same: the Markdown byte for
-    // byte, the JSON to the last digit or so (serde_json's default float parsing is not
-    // correctly rounded, so a number can come back one unit in the last place off).
+    // Rendered again from its own JSON, the report comes out the same byte for byte, numbers
+    // included (serde_json parses floats correctly rounded: its `float_roundtrip` feature).
     let again = run("eval --from-json results.json --out again.md --json again.json");
     assert_eq!(again, markdown);
     let read = |name: &str| std::fs::read_to_string(dir.path().join(name)).unwrap();
     assert_eq!(read("again.md"), markdown);
-    let json = |name: &str| serde_json::from_str::<serde_json::Value>(&read(name)).unwrap();
-    assert_json_close(&json("results.json"), &json("again.json"), "$");
+    assert_eq!(read("again.json"), read("results.json"));
     let rows = report["plausibility"].as_array().unwrap();
     let methods: Vec<&str> = rows.iter().map(|r| r["method"].as_str().unwrap()).collect();
     assert_eq!(
@@ -100,38 +99,6 @@ fn a_quick_evaluation_writes_every_table() {
     );
     let timing = report["timing"].as_array().unwrap();
     assert!(timing.last().unwrap()["mass_kg"].is_null(), "a pooled row");
-}
-
-/// `a` and `b` have the same structure, strings and booleans, and numbers within 1e-12 of
-/// each other relatively.
-fn assert_json_close(a: &serde_json::Value, b: &serde_json::Value, at: &str) {
-    use serde_json::Value;
-    match (a, b) {
-        (Value::Number(x), Value::Number(y)) => {
-            let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
-            assert!(
-                (x - y).abs() <= 1e-12 * x.abs().max(y.abs()),
-                "{at}: {x} vs {y}"
-            );
-        }
-        (Value::Array(x), Value::Array(y)) => {
-            assert_eq!(x.len(), y.len(), "{at}");
-            for (i, (x, y)) in x.iter().zip(y).enumerate() {
-                assert_json_close(x, y, &format!("{at}[{i}]"));
-            }
-        }
-        (Value::Object(x), Value::Object(y)) => {
-            assert_eq!(
-                x.keys().collect::<Vec<_>>(),
-                y.keys().collect::<Vec<_>>(),
-                "{at}"
-            );
-            for (key, x) in x {
-                assert_json_close(x, &y[key], &format!("{at}.{key}"));
-            }
-        }
-        _ => assert_eq!(a, b, "{at}"),
-    }
 }
 
 #[test]

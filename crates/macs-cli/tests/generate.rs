@@ -49,6 +49,14 @@ fn bad_inputs_exit_non_zero_with_a_message_and_leave_no_file() {
         ),
         (&["--mass", "2", "--object", "broken.obj"], "broken.obj"),
         (&["--mass", "2", "--object", "teapot"], "no such mesh file"),
+        (
+            &["--mass", "2", "--mass-guidance=-1"],
+            "guidance weight -1 is invalid",
+        ),
+        (
+            &["--mass", "2", "--mass-guidance", "NaN"],
+            "guidance weight NaN is invalid",
+        ),
     ];
     for (extra, message) in cases {
         let mut args = vec!["generate", "--action", "lift", "--out", "clip.json"];

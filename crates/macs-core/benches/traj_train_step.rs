@@ -10,7 +10,8 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use macs_core::data::Clip;
 use macs_core::diffusion::{NoiseSource, Prediction};
 use macs_core::nets::{
-    FramePadding, TrajDataStats, TrajDiffConfig, TrajLossWeights, train_step, trajectory_batch,
+    BlockConditioning, FramePadding, TrajDataStats, TrajDiffConfig, TrajLossWeights, train_step,
+    trajectory_batch,
 };
 
 fn bench_train_step(c: &mut Criterion) {
@@ -19,7 +20,8 @@ fn bench_train_step(c: &mut Criterion) {
     let stats = TrajDataStats::from_clips(&clips).unwrap();
     let config = TrajDiffConfig::new(stats)
         .with_prediction(Prediction::Sample)
-        .with_frame_padding(FramePadding::Edge);
+        .with_frame_padding(FramePadding::Edge)
+        .with_block_conditioning(BlockConditioning::ScaleShift);
     let schedule = config.schedule().unwrap();
     let batch = trajectory_batch(&clips, &stats, &device).unwrap();
     let mut model = Some(config.init(&device));

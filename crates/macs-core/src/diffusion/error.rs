@@ -87,6 +87,12 @@ pub enum DiffusionError {
         /// The upper bound given.
         max: f32,
     },
+    /// A guidance weight that is negative or not finite.
+    #[error("guidance weight {weight} is invalid: need a finite w >= 0 (1 = no guidance)")]
+    InvalidGuidance {
+        /// The weight given.
+        weight: f32,
+    },
     /// A mass that is not a finite positive number of kilograms.
     #[error("mass must be finite and positive, got {mass_kg} kg")]
     InvalidMass {

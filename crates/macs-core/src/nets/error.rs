@@ -88,6 +88,13 @@ pub enum NetError {
         /// What Burn reported (missing or unused tensors, shape mismatches, a bad header).
         reason: String,
     },
+    /// A pair of networks that cannot guide each other (see
+    /// [`TrajGenerator::with_mass_guidance`](super::TrajGenerator::with_mass_guidance)).
+    #[error("mass guidance needs {requirement}")]
+    GuidanceMismatch {
+        /// What the pair lacks.
+        requirement: &'static str,
+    },
     /// The diffusion core refused the input (mass, timesteps, shapes).
     #[error(transparent)]
     Diffusion(#[from] DiffusionError),

@@ -97,7 +97,7 @@ pub use recognizer_train::{
     RecognizerBatch, RecognizerLoss, RecognizerTraining, action_accuracy, recognizer_batch,
     recognizer_loss,
 };
-pub use residual1d::{FramePadding, ResidualBlock1d};
+pub use residual1d::{BlockConditioning, FramePadding, ResidualBlock1d};
 pub use residual2d::ResidualBlock2d;
 pub use trainable::Trainable;
 pub use traj_data::{MIN_SCALE_M, TRAJ_CHANNELS, TrajBatch, TrajDataStats, trajectory_batch};

@@ -9,7 +9,7 @@ use burn::tensor::{Device, Tensor};
 use super::weights::{
     MAX_DIFFUSION_STEPS, MAX_DIFFUSION_WIDTH, NetworkConfig, check_groups, check_size,
 };
-use super::{FramePadding, TRAJ_CHANNELS, TrajDataStats, UNet1d, UNet1dConfig};
+use super::{BlockConditioning, FramePadding, TRAJ_CHANNELS, TrajDataStats, UNet1d, UNet1dConfig};
 use crate::diffusion::{DiffusionError, NoiseSchedule, Prediction, without_mass};
 
 /// Everything that defines a TrajDiff model besides its weights: the network size, the
@@ -43,6 +43,9 @@ pub struct TrajDiffConfig {
     /// What the convolutions see beyond the clip's ends.
     #[config(default = "FramePadding::Zeros")]
     pub frame_padding: FramePadding,
+    /// How each residual block takes the step, mass and action.
+    #[config(default = "BlockConditioning::Shift")]
+    pub block_conditioning: BlockConditioning,
 }
 
 /// TrajDiff's denoiser: ε_θ(x_t, t, c), or x̂₀ when trained with [`Prediction::Sample`].
@@ -60,6 +63,7 @@ impl TrajDiffConfig {
             .with_norm_groups(self.norm_groups)
             .with_seed(self.seed)
             .with_frame_padding(self.frame_padding)
+            .with_block_conditioning(self.block_conditioning)
     }
 
     /// The linear β schedule (1e-4 … 0.02) over `diffusion_steps`, the paper's.

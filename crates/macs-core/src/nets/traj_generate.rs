@@ -6,7 +6,10 @@ use burn::tensor::{Device, Tensor};
 use super::weights::{load_weights, parse_config};
 use super::{NetError, TRAJ_CHANNELS, TrajDiff, TrajDiffConfig, traj_from_sample};
 use crate::action::Action;
-use crate::diffusion::{CONDITION_DIM, NoiseSchedule, Sampler, condition_tensor, condition_vector};
+use crate::diffusion::{
+    CONDITION_DIM, GuidanceScale, Guided, NoiseSchedule, Sampler, condition_tensor,
+    condition_vector,
+};
 use crate::rotation::RigidTransform;
 
 /// What to generate: the object's mass and, optionally, the action (`None` gives the
@@ -35,12 +38,22 @@ pub(crate) fn request_conditions(
     Ok(condition_tensor(&rows, device)) // [requests, 7]
 }
 
-/// A trained TrajDiff and its config (normalisation, diffusion length).
+/// A trained TrajDiff and its config (normalisation, diffusion length), optionally with the
+/// mass-free model that guides it (see [`TrajGenerator::with_mass_guidance`]).
 #[derive(Debug, Clone)]
 pub struct TrajGenerator {
     config: TrajDiffConfig,
     model: TrajDiff,
     schedule: NoiseSchedule,
+    mass_guidance: Option<MassGuidance>,
+}
+
+/// The model trained without mass, and how far to follow the mass beyond the conditioned
+/// model's prediction.
+#[derive(Debug, Clone)]
+struct MassGuidance {
+    free: Box<TrajGenerator>,
+    scale: GuidanceScale,
 }
 
 impl TrajGenerator {
@@ -55,6 +68,7 @@ impl TrajGenerator {
             config,
             model,
             schedule,
+            mass_guidance: None,
         })
     }
 
@@ -76,6 +90,69 @@ impl TrajGenerator {
         &self.config
     }
 
+    /// This model guided by `free`, the same data's model trained without mass
+    /// (`macs train traj --no-mass`), with weight `scale` (see
+    /// [`Guided`](crate::diffusion::Guided)): ε̂ = ε̂_free + w (ε̂_mass − ε̂_free) at every step,
+    /// so the mass's effect is followed w times as far. Sampling then evaluates both
+    /// networks, twice the cost, unless the scale is [`GuidanceScale::OFF`].
+    ///
+    /// # Errors
+    ///
+    /// [`NetError::GuidanceMismatch`] unless this model sees the mass and `free` does not,
+    /// and both were trained with the same diffusion steps and data statistics.
+    pub fn with_mass_guidance(
+        mut self,
+        free: TrajGenerator,
+        scale: GuidanceScale,
+    ) -> Result<Self, NetError> {
+        let requirement = if !self.config.mass_conditioned {
+            Some("a mass-conditioned model to guide")
+        } else if free.config.mass_conditioned {
+            Some("a guiding model trained without mass (--no-mass)")
+        } else if free.config.diffusion_steps != self.config.diffusion_steps {
+            Some("both models trained with the same diffusion steps")
+        } else if free.config.stats != self.config.stats {
+            Some("both models trained on the same data statistics")
+        } else {
+            None
+        };
+        if let Some(requirement) = requirement {
+            return Err(NetError::GuidanceMismatch { requirement });
+        }
+        let free = Box::new(Self {
+            mass_guidance: None,
+            ..free
+        });
+        self.mass_guidance = Some(MassGuidance { free, scale });
+        Ok(self)
+    }
+
+    /// The same models with another guidance weight.
+    ///
+    /// # Errors
+    ///
+    /// [`NetError::GuidanceMismatch`] for a weight other than [`GuidanceScale::OFF`] when no
+    /// mass-free model is attached ([`TrajGenerator::with_mass_guidance`]).
+    pub fn with_guidance_scale(mut self, scale: GuidanceScale) -> Result<Self, NetError> {
+        match &mut self.mass_guidance {
+            Some(guidance) => guidance.scale = scale,
+            None if scale.is_active() => {
+                return Err(NetError::GuidanceMismatch {
+                    requirement: "a model trained without mass to guide with",
+                });
+            }
+            None => {}
+        }
+        Ok(self)
+    }
+
+    /// The mass guidance weight in use ([`GuidanceScale::OFF`] when unguided).
+    pub fn mass_guidance(&self) -> GuidanceScale {
+        self.mass_guidance
+            .as_ref()
+            .map_or(GuidanceScale::OFF, |guidance| guidance.scale)
+    }
+
     /// One normalised sample `[requests, 21, frames]` per request, drawn with `sampler` from
     /// `seed` (the same seed gives the same bits).
     ///
@@ -95,12 +172,28 @@ impl TrajGenerator {
             return Err(NetError::EmptyBatch);
         }
         let condition = request_conditions(requests, device)?; // [batch, 7]
-        let network = |x_t: Tensor<3>, t: &[usize]| {
+        let shape = [requests.len(), TRAJ_CHANNELS, frames];
+        let mut conditioned = self.predictor(condition.clone());
+        let sample = match self.mass_guidance.as_ref().filter(|g| g.scale.is_active()) {
+            None => sampler.sample(&self.schedule, &mut conditioned, shape, device, seed),
+            Some(guidance) => {
+                let mut guided = Guided {
+                    conditioned,
+                    free: guidance.free.predictor(condition),
+                    scale: guidance.scale,
+                };
+                sampler.sample(&self.schedule, &mut guided, shape, device, seed)
+            }
+        };
+        Ok(sample?)
+    }
+
+    /// This model's ε̂ under `condition` `[batch, 7]`, whatever it was trained to output.
+    fn predictor(&self, condition: Tensor<2>) -> impl FnMut(Tensor<3>, &[usize]) -> Tensor<3> + '_ {
+        let network = move |x_t: Tensor<3>, t: &[usize]| {
             self.model.forward(x_t, t, condition.clone()) // [batch, 21, frames]
         };
-        let mut predictor = self.config.prediction.predictor(&self.schedule, network);
-        let shape = [requests.len(), TRAJ_CHANNELS, frames];
-        Ok(sampler.sample(&self.schedule, &mut predictor, shape, device, seed)?)
+        self.config.prediction.predictor(&self.schedule, network)
     }
 
     /// The object poses per request and frame of a normalised `sample` (see
@@ -157,5 +250,84 @@ mod tests {
             original.sample(&[], 10, 3, &ddim, &device),
             Err(NetError::EmptyBatch)
         ));
+    }
+
+    #[test]
+    fn mass_guidance_interpolates_between_the_free_and_the_conditioned_model() {
+        let device = Device::flex();
+        let config = || {
+            TrajDiffConfig::new(TrajDataStats::IDENTITY)
+                .with_base_channels(8)
+                .with_diffusion_steps(12)
+        };
+        let generator = |config: TrajDiffConfig| {
+            let model = config.init(&device);
+            TrajGenerator::new(config, model).unwrap()
+        };
+        let conditioned = generator(config());
+        let free = generator(config().with_mass_conditioned(false).with_seed(5));
+        let requests = [0.3, 4.0].map(|mass_kg| MotionRequest {
+            mass_kg,
+            action: Some(Action::Move),
+        });
+        let ddim = Sampler::Ddim(DdimOptions {
+            sampling_steps: 4,
+            ..DdimOptions::default()
+        });
+        let draw = |generator: &TrajGenerator| {
+            generator
+                .sample(&requests, 10, 3, &ddim, &device)
+                .unwrap()
+                .into_data()
+        };
+        let guide = |weight: f32| {
+            let scale = GuidanceScale::new(weight).unwrap();
+            conditioned
+                .clone()
+                .with_mass_guidance(free.clone(), scale)
+                .unwrap()
+        };
+        // w = 0 is the free model exactly, w = 1 the conditioned one.
+        assert_eq!(draw(&guide(0.0)), draw(&free));
+        assert_eq!(guide(1.0).mass_guidance(), GuidanceScale::OFF);
+        assert_eq!(draw(&guide(1.0)), draw(&conditioned));
+        let guided = guide(2.0);
+        assert_eq!(guided.mass_guidance().weight(), 2.0);
+        assert_ne!(draw(&guided), draw(&conditioned));
+        let off = guided.with_guidance_scale(GuidanceScale::OFF).unwrap();
+        assert_eq!(draw(&off), draw(&conditioned));
+        let again = off.with_guidance_scale(GuidanceScale::new(2.0).unwrap());
+        assert_ne!(draw(&again.unwrap()), draw(&conditioned));
+        let unguided = conditioned.clone();
+        assert!(matches!(
+            unguided.with_guidance_scale(GuidanceScale::new(2.0).unwrap()),
+            Err(NetError::GuidanceMismatch { .. })
+        ));
+
+        let refused = |guided: TrajGenerator, free: TrajGenerator| match guided
+            .with_mass_guidance(free, GuidanceScale::OFF)
+        {
+            Err(NetError::GuidanceMismatch { requirement }) => requirement,
+            other => panic!("{other:?}"),
+        };
+        assert!(refused(free.clone(), free.clone()).contains("mass-conditioned"));
+        assert!(refused(conditioned.clone(), conditioned.clone()).contains("without mass"));
+        let longer = generator(
+            config()
+                .with_mass_conditioned(false)
+                .with_diffusion_steps(13),
+        );
+        assert!(refused(conditioned.clone(), longer).contains("diffusion steps"));
+        let stats = TrajDataStats {
+            vertex_scale_m: 0.5,
+            ..TrajDataStats::IDENTITY
+        };
+        let other_data = generator(
+            TrajDiffConfig::new(stats)
+                .with_base_channels(8)
+                .with_diffusion_steps(12)
+                .with_mass_conditioned(false),
+        );
+        assert!(refused(conditioned, other_data).contains("data statistics"));
     }
 }

@@ -43,7 +43,7 @@ use burn::nn::{GroupNorm, GroupNormConfig};
 use burn::tensor::{Device, Tensor};
 
 use super::embedding::StepConditionEmbedding;
-use super::residual1d::{FramePadding, ResidualBlock1d, conv_frames, conv3};
+use super::residual1d::{BlockConditioning, FramePadding, ResidualBlock1d, conv_frames, conv3};
 use super::seeded::SeededInit;
 use super::upsample::upsample_to;
 
@@ -66,6 +66,9 @@ pub struct UNet1dConfig {
     /// What the convolutions see beyond the clip's ends.
     #[config(default = "FramePadding::Zeros")]
     pub frame_padding: FramePadding,
+    /// How each residual block takes the step-and-condition embedding.
+    #[config(default = "BlockConditioning::Shift")]
+    pub block_conditioning: BlockConditioning,
 }
 
 /// The 1D UNet; see the module docs for its layout.
@@ -99,8 +102,9 @@ impl UNet1dConfig {
         let (g, e) = (self.norm_groups, 4 * c);
         let mut init = SeededInit::new(self.seed);
         let p = self.frame_padding;
+        let layout = (p, self.block_conditioning);
         let block =
-            |i, o, init: &mut SeededInit| ResidualBlock1d::new((i, o), e, g, p, init, device);
+            |i, o, init: &mut SeededInit| ResidualBlock1d::new((i, o), e, g, layout, init, device);
         let down = |i: usize, o: usize| conv3(i, o, p).with_stride(2);
         UNet1d {
             embedding: StepConditionEmbedding::new(c, e, &mut init, device),
@@ -232,8 +236,17 @@ mod tests {
         let default = UNet1dConfig::new(21, 21);
         assert_eq!(default.conv_macs(120), 36_111_360);
         assert_eq!(default.init(&device).num_params(), 793_621);
-        let edge = default.with_frame_padding(FramePadding::Edge).init(&device);
-        assert_eq!(edge.num_params(), 793_621, "padding adds no weights");
+        let edge = default.clone().with_frame_padding(FramePadding::Edge);
+        assert_eq!(
+            edge.init(&device).num_params(),
+            793_621,
+            "padding adds no weights"
+        );
+        // The gain doubles each block's projection of the 4C-wide embedding: 5 blocks of
+        // C, 2C, 2C, 2C and C outputs, so 8C (4C + 1) more weights; the PyTorch twin in
+        // bench/torch_reference.py counts the same 925 205.
+        let gained = edge.with_block_conditioning(BlockConditioning::ScaleShift);
+        assert_eq!(gained.init(&device).num_params(), 793_621 + 512 * 257);
     }
 
     #[test]

@@ -27,7 +27,7 @@ use burn::tensor::{Device, Tensor};
 
 use super::conv_matmul::conv1d;
 use super::embedding::StepConditionEmbedding;
-use super::residual1d::{FramePadding, ResidualBlock1d, conv_frames, conv3};
+use super::residual1d::{BlockConditioning, FramePadding, ResidualBlock1d, conv_frames, conv3};
 use super::seeded::SeededInit;
 use super::upsample::upsample_frames;
 
@@ -101,8 +101,9 @@ impl Vae1dConfig {
         let (c, z, s) = (self.base_channels, self.latent_channels, self.side_channels);
         let (g, e, p) = (self.norm_groups, 4 * c, self.frame_padding);
         let mut init = SeededInit::new(self.seed);
+        let layout = (p, BlockConditioning::Shift);
         let block =
-            |i, o, init: &mut SeededInit| ResidualBlock1d::new((i, o), e, g, p, init, device);
+            |i, o, init: &mut SeededInit| ResidualBlock1d::new((i, o), e, g, layout, init, device);
         let down = |i: usize, o: usize| conv3(i, o, p).with_stride(2);
         let point = |i: usize, o: usize| Conv1dConfig::new(i, o, 1);
         Vae1d {
