@@ -43,10 +43,10 @@ pub const FILES: [NetworkFiles; 5] = [TRAJ, HAND, CONTACT, RATIO, TRAJ_NO_MASS];
 /// How far the shipped TrajDiff follows the mass beyond its own prediction, guided by the
 /// shipped mass-free TrajDiff (see [`Guided`](macs_core::diffusion::Guided)).
 ///
-/// 1 (off): with the v4 pair, w = 1.5 matched the held-out clips' accelerations better at
-/// 0.175, 3.6, 3.9 and 4.9 kg (acc. dist 1.78 → 1.52 at 0.175 kg, 0.26 → 0.23 at 4.9) but
-/// worse at 2 kg (0.48 → 0.51), the mass the model already follows least, and it doubles
-/// TrajDiff's cost (BENCHMARKS.md). It is a per-use choice (`macs generate --mass-guidance`).
+/// 1 (off): in a 24-draw probe with the v4 pair, w = 1.5 matched the held-out clips'
+/// accelerations better at 0.175, 3.6, 3.9 and 4.9 kg but worse at 2 kg, the mass the model
+/// already follows least, and it doubles TrajDiff's cost (BENCHMARKS.md). It is a per-use
+/// choice (`macs generate --mass-guidance`).
 pub const DEFAULT_MASS_GUIDANCE: f32 = 1.0;
 
 /// The shipped TrajDiff: object trajectories from mass and action, guided by the shipped

@@ -269,8 +269,8 @@ pub struct TrainArgs {
     #[arg(long, value_enum, default_value_t = PaddingArg::Edge)]
     pub frame_padding: PaddingArg,
     /// How TrajDiff's residual blocks take the step, mass and action: a gain and an offset
-    /// on the normalised features (the default since the v4 weights: it follows the mass
-    /// closer, BENCHMARKS.md), or an offset alone (v3 and before).
+    /// on the normalised features (the default since the v4 weights: closer to the data at
+    /// the light end, BENCHMARKS.md), or an offset alone (v3 and before).
     #[arg(long, value_enum, default_value_t = ConditioningArg::ScaleShift)]
     pub traj_conditioning: ConditioningArg,
     /// Print a JSON summary instead of text.
