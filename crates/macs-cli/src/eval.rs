@@ -101,7 +101,7 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     let ours = ours.as_ref();
     let ours_for = |table: TableArg| ours.filter(|_| wants(table));
     let trajectories = timed("Table 4", ours_for(TableArg::Traj), |ours| {
-        eval_traj::evaluate(&truth, &masses, ours, weights, (args.seed, sampler))
+        eval_traj::evaluate(&truth, &masses, ours, (args.seed, sampler))
     })?;
     if let Some(dir) = &args.plots {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;

@@ -153,7 +153,7 @@ pub fn load_pipeline(
 }
 
 /// TrajDiff trained without mass from `files` (a folder's `traj_no_mass`), else the shipped one.
-pub fn mass_free_generator(
+fn mass_free_generator(
     files: &Option<(Vec<u8>, Vec<u8>)>,
     device: &Device,
 ) -> anyhow::Result<TrajGenerator> {

@@ -4,8 +4,8 @@
 //! conditioning, the paper's Table 4.
 
 use std::fmt::Write as _;
-use std::path::Path;
 
+use anyhow::Context;
 use macs::core::burn::tensor::Device;
 use macs::core::data::Clip;
 use macs::core::diffusion::Sampler;
@@ -14,8 +14,7 @@ use macs::core::metrics::{ObjectMotion, object_centres, track_accelerations, was
 use macs::core::rotation::RigidTransform;
 use serde::{Deserialize, Serialize};
 
-use crate::eval_motions::{OurMotions, mass_free_generator};
-use crate::network_files::read_network;
+use crate::eval_motions::OurMotions;
 
 /// One training mass of the trajectory table.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -41,14 +40,12 @@ pub struct AccelerationPools {
     pub ours_m_s2: Vec<f64>,
 }
 
-/// The trajectory table of the trajectories of `ours`, and for the last column of
-/// `weights/traj_no_mass` (the shipped one when absent) drawn with `seed` for the same
-/// conditions.
+/// The trajectory table of the trajectories of `ours`, and for the last column of the mass-free
+/// TrajDiff its pipeline holds, drawn with `seed` for the same conditions.
 pub fn evaluate(
     truth: &[Clip],
     masses: &[f64],
     ours: &OurMotions,
-    weights: &Path,
     (seed, sampler): (u64, Sampler),
 ) -> anyhow::Result<(Vec<TrajRow>, Vec<AccelerationPools>)> {
     let device = Device::flex();
@@ -60,7 +57,8 @@ pub fn evaluate(
     };
     let generated: Vec<Vec<DVec3>> = ours.tracks().into_iter().map(centres).collect();
     let generated_no_mass: Vec<Vec<DVec3>> = {
-        let model = mass_free_generator(&read_network(weights, "traj_no_mass")?, &device)?;
+        let model = (ours.pipeline.trajectory_generator().mass_free())
+            .context("the pipeline has no mass-free TrajDiff")?;
         let sample = model.sample(&requests, frames, seed, &sampler, &device)?;
         model.poses(sample)?.iter().map(|t| centres(t)).collect()
     };

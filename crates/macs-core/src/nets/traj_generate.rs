@@ -146,6 +146,11 @@ impl TrajGenerator {
         Ok(self)
     }
 
+    /// The mass-free model attached by [`TrajGenerator::with_mass_guidance`], if any.
+    pub fn mass_free(&self) -> Option<&TrajGenerator> {
+        self.mass_guidance.as_ref().map(|guidance| &*guidance.free)
+    }
+
     /// The mass guidance weight in use ([`GuidanceScale::OFF`] when unguided).
     pub fn mass_guidance(&self) -> GuidanceScale {
         self.mass_guidance
