@@ -1,11 +1,13 @@
 //! One 120-frame clip end to end (TrajDiff → HandDiff → ConNet → fit) with the shipped weights,
-//! with each sampler, and a drawn path (RatioNet instead of TrajDiff).
+//! with each sampler, and a drawn path (RatioNet instead of TrajDiff); and the start-up cost of
+//! loading the shipped pipeline, with the mass-free TrajDiff it carries for guidance apart.
 //!
 //! `cargo bench --workspace --bench pipeline`; results in BENCHMARKS.md.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use macs::core::action::Action;
+use macs::core::burn::tensor::Device;
 use macs::{Pipeline, Request, SamplerChoice};
 
 fn bench_pipeline(c: &mut Criterion) {
@@ -35,5 +37,18 @@ fn bench_pipeline(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_pipeline);
+fn bench_startup(c: &mut Criterion) {
+    let mut group = c.benchmark_group("startup");
+    group.sample_size(10);
+    group.bench_function("load_default", |b| {
+        b.iter(|| Pipeline::load_default().unwrap())
+    });
+    group.bench_function("mass_free_trajectory_generator", |b| {
+        let device = Device::flex();
+        b.iter(|| macs::weights::mass_free_trajectory_generator(&device).unwrap())
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench_pipeline, bench_startup);
 criterion_main!(benches);

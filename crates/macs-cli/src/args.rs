@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 
 use clap::{Parser, Subcommand, ValueEnum};
+use macs::core::data::Split;
 
 /// MACS: mass-conditioned 3D hand and object motion synthesis.
 #[derive(Debug, Parser)]
@@ -273,6 +274,13 @@ pub struct TrainArgs {
     /// the light end, BENCHMARKS.md), or an offset alone (v3 and before).
     #[arg(long, value_enum, default_value_t = ConditioningArg::ScaleShift)]
     pub traj_conditioning: ConditioningArg,
+    /// The factor on TrajDiff's log₁₀-mass feature before its condition layer. 4 lets a run
+    /// of this length tell the heavy training masses apart (they lie within 0.39 of each
+    /// other in log mass), but it left the masses between and beyond the training ones
+    /// untrained, so the shipped TrajDiff keeps the plain feature, 1 (BENCHMARKS.md). It does
+    /// nothing with --no-mass.
+    #[arg(long, default_value_t = 1.0)]
+    pub traj_mass_gain: f32,
     /// Print a JSON summary instead of text.
     #[arg(long)]
     pub json: bool,
@@ -378,6 +386,9 @@ pub struct CaptureArgs {
     /// With --stats: also plot the per-mass trends into this PNG.
     #[arg(long, requires = "stats")]
     pub plot: Option<PathBuf>,
+    /// With --stats: only the clips of this part of the evaluation protocol.
+    #[arg(long, value_enum, requires = "stats")]
+    pub split: Option<SplitArg>,
     /// Takes per subject, mass and action.
     #[arg(long, default_value_t = 20)]
     pub takes: u32,
@@ -385,6 +396,7 @@ pub struct CaptureArgs {
     #[arg(long, default_value_t = 2026)]
     pub seed: u64,
     /// Subject ids, comma-separated (default 0,1,2,3,4; the last is held out for evaluation).
+    /// With --stats: only these subjects' clips.
     #[arg(long, value_delimiter = ',')]
     pub subjects: Option<Vec<u32>>,
     /// Sphere masses in kg, comma-separated (default the paper's 0.175,2,3.6,3.9,4.9).
@@ -422,6 +434,31 @@ pub struct HandArgs {
     /// Print a JSON summary on standard output.
     #[arg(long)]
     pub json: bool,
+}
+
+/// A part of the dataset's evaluation protocol on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum SplitArg {
+    /// The training clips.
+    Train,
+    /// Held-out takes of the training subjects.
+    TestTake,
+    /// Every take of the held-out subjects.
+    TestSubject,
+    /// Both held-out parts: what `macs eval` compares against.
+    HeldOut,
+}
+
+impl SplitArg {
+    /// Whether a clip of `split` belongs to this selection.
+    pub fn includes(self, split: Split) -> bool {
+        match self {
+            SplitArg::Train => split == Split::Train,
+            SplitArg::TestTake => split == Split::TestTake,
+            SplitArg::TestSubject => split == Split::TestSubject,
+            SplitArg::HeldOut => split != Split::Train,
+        }
+    }
 }
 
 /// A hand side on the command line.

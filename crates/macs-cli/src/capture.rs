@@ -93,7 +93,18 @@ fn generate(args: &CaptureArgs, out: &Path) -> anyhow::Result<()> {
 fn stats(args: &CaptureArgs, dir: &Path) -> anyhow::Result<()> {
     let dataset = Dataset::open(dir).with_context(|| format!("opening {}", dir.display()))?;
     let template = Arc::new(HandTemplate::procedural());
-    let entries: Vec<_> = dataset.clips(None).collect();
+    let entries: Vec<_> = dataset
+        .clips(None)
+        .filter(|entry| args.split.is_none_or(|split| split.includes(entry.split)))
+        .filter(|entry| {
+            args.subjects
+                .as_ref()
+                .is_none_or(|ids| ids.contains(&entry.subject))
+        })
+        .collect();
+    if entries.is_empty() {
+        bail!("no clip of {} matches the selection", dir.display());
+    }
     let bar = ProgressBar::new(entries.len() as u64);
     let per_clip: Vec<ClipStats> = entries
         .par_iter()

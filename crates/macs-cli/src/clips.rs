@@ -13,6 +13,17 @@ pub fn load_clips(
     wanted: impl Fn(Split) -> bool,
     what: &str,
 ) -> anyhow::Result<Vec<Clip>> {
+    load_clips_as(dir, wanted, what, |clip| clip)
+}
+
+/// [`load_clips`], each clip turned into what the caller keeps of it as soon as it is read,
+/// so that thousands of clips never sit in memory at once.
+pub fn load_clips_as<T: Send>(
+    dir: &Path,
+    wanted: impl Fn(Split) -> bool,
+    what: &str,
+    keep: impl Fn(Clip) -> T + Sync,
+) -> anyhow::Result<Vec<T>> {
     let dataset =
         Dataset::open(dir).with_context(|| format!("opening the dataset in {}", dir.display()))?;
     let entries: Vec<_> = dataset
@@ -27,6 +38,7 @@ pub fn load_clips(
         .map(|entry| {
             dataset
                 .load(entry)
+                .map(&keep)
                 .with_context(|| format!("loading {}", entry.file))
         })
         .collect()

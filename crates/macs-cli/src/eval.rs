@@ -10,6 +10,7 @@
 
 use anyhow::Context;
 use macs::SamplerChoice;
+use macs::core::burn::tensor::Device;
 use macs::core::data::{Clip, Split};
 use macs::core::diffusion::{DdimOptions, GuidanceScale, Sampler};
 use macs::core::export::write_atomic;
@@ -17,7 +18,7 @@ use macs::core::metrics::{DiversityOptions, group_by_mass};
 use serde::{Deserialize, Serialize};
 
 use crate::args::{EvalArgs, SamplerArg, TableArg};
-use crate::clips::load_clips;
+use crate::clips::{load_clips, load_clips_as};
 use crate::eval_cascade::{self, CascadeRow};
 use crate::eval_hand_terms::{self, HandTerms};
 use crate::eval_motions::OurMotions;
@@ -25,8 +26,8 @@ use crate::eval_plausibility::{self, PlausibilityRow};
 use crate::eval_plots;
 use crate::eval_targets::{self, Target};
 use crate::eval_timing::{self, TimingRow};
-use crate::eval_traj::{self, TrajRow};
-use crate::eval_variety::{self, VarietyReport, VarietySettings};
+use crate::eval_traj::{self, TrainingTrack, TrajRow};
+use crate::eval_variety::{self, Judges, VarietyReport, VarietySettings};
 
 #[derive(Debug, Serialize, Deserialize)]
 struct Report {
@@ -80,6 +81,9 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         .map(|(mass, _)| mass)
         .collect();
     let wants = |table: TableArg| args.tables.contains(&table);
+    let judges = wants(TableArg::Variety)
+        .then(|| Judges::load(weights, &Device::flex()))
+        .transpose()?;
 
     let ours = timed(
         "synthesizing our motions",
@@ -101,7 +105,13 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     let ours = ours.as_ref();
     let ours_for = |table: TableArg| ours.filter(|_| wants(table));
     let trajectories = timed("Table 4", ours_for(TableArg::Traj), |ours| {
-        eval_traj::evaluate(&truth, &masses, ours, (args.seed, sampler))
+        let training = load_clips_as(
+            data,
+            |split| split == Split::Train,
+            "training",
+            TrainingTrack::of,
+        )?;
+        eval_traj::evaluate((&truth, &training), &masses, ours, (args.seed, sampler))
     })?;
     if let Some(dir) = &args.plots {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
@@ -123,10 +133,11 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     }
     let variety = timed(
         "Table 1 and the mass probe",
-        ours_for(TableArg::Variety),
-        |ours| {
+        ours_for(TableArg::Variety).zip(judges.as_ref()),
+        |(ours, judges)| {
             let settings = VarietySettings {
                 weights,
+                judges,
                 samples,
                 seed: args.seed,
                 sampler,

@@ -353,6 +353,8 @@ mod tests {
             generated_peak_acceleration_m_s2: 5.0,
             acc_dist_m_s2: with,
             acc_dist_no_mass_m_s2: without,
+            acc_dist_training_m_s2: None,
+            acc_dist_training_any_mass_m_s2: None,
         };
         let check_rows = |rows: &[TrajRow]| {
             check(Tables {

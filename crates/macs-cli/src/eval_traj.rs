@@ -31,6 +31,28 @@ pub struct TrajRow {
     /// The same for the model trained without mass conditioning (`None` only in reports from
     /// before that model shipped).
     pub acc_dist_no_mass_m_s2: Option<f64>,
+    /// The same for the training clips of this mass: where a model that reproduced its
+    /// training data exactly would land, the floor of the acc. dist column (`None` in reports
+    /// from before it was measured).
+    pub acc_dist_training_m_s2: Option<f64>,
+    /// The same for all the training clips, whatever their mass: where a perfect model
+    /// without mass conditioning would land.
+    pub acc_dist_training_any_mass_m_s2: Option<f64>,
+}
+
+/// The object centres of one training clip, and its mass.
+pub struct TrainingTrack {
+    pub mass_kg: f64,
+    pub centres: Vec<DVec3>,
+}
+
+impl TrainingTrack {
+    pub fn of(clip: Clip) -> Self {
+        Self {
+            mass_kg: clip.mass_kg(),
+            centres: object_centres(&clip),
+        }
+    }
 }
 
 /// The pooled object-acceleration magnitudes of one mass, for the histograms.
@@ -40,10 +62,10 @@ pub struct AccelerationPools {
     pub ours_m_s2: Vec<f64>,
 }
 
-/// The trajectory table of the trajectories of `ours`, and for the last column of the mass-free
-/// TrajDiff its pipeline holds, drawn with `seed` for the same conditions.
+/// The trajectory table of the trajectories of `ours`, of the mass-free TrajDiff its pipeline
+/// holds (drawn with `seed` for the same conditions), and of the `training` clips.
 pub fn evaluate(
-    truth: &[Clip],
+    (truth, training): (&[Clip], &[TrainingTrack]),
     masses: &[f64],
     ours: &OurMotions,
     (seed, sampler): (u64, Sampler),
@@ -63,6 +85,13 @@ pub fn evaluate(
         model.poses(sample)?.iter().map(|t| centres(t)).collect()
     };
 
+    let training_of = |wanted: &dyn Fn(f64) -> bool| -> Vec<Vec<DVec3>> {
+        (training.iter())
+            .filter(|track| wanted(track.mass_kg))
+            .map(|track| track.centres.clone())
+            .collect()
+    };
+    let training_any_mass = summarise(&training_of(&|_| true), fps)?.1;
     let (mut rows, mut pools) = (Vec::new(), Vec::new());
     for &mass in masses {
         let of_mass = |tracks: &[Vec<DVec3>]| -> Vec<Vec<DVec3>> {
@@ -83,6 +112,7 @@ pub fn evaluate(
         let (our_motion, our_acc) = summarise(&ours, fps)?;
         let acc_dist_no_mass =
             wasserstein_1(&summarise(&of_mass(&generated_no_mass), fps)?.1, &truth_acc)?;
+        let training_acc = summarise(&training_of(&|m| m == mass), fps)?.1;
         rows.push(TrajRow {
             mass_kg: mass,
             samples: ours.len(),
@@ -93,6 +123,8 @@ pub fn evaluate(
             generated_peak_acceleration_m_s2: our_motion.peak_held_acceleration_m_s2,
             acc_dist_m_s2: wasserstein_1(&our_acc, &truth_acc)?,
             acc_dist_no_mass_m_s2: Some(acc_dist_no_mass),
+            acc_dist_training_m_s2: distance_if_any(&training_acc, &truth_acc)?,
+            acc_dist_training_any_mass_m_s2: distance_if_any(&training_any_mass, &truth_acc)?,
         });
         pools.push(AccelerationPools {
             mass_kg: mass,
@@ -127,6 +159,16 @@ fn summarise(tracks: &[Vec<DVec3>], fps: f64) -> anyhow::Result<(ObjectMotion, V
     Ok((motion, pooled))
 }
 
+/// W1 from `pool` to `truth`, or `None` for an empty pool (a held-out mass with no training
+/// clips).
+fn distance_if_any(pool: &[f64], truth: &[f64]) -> anyhow::Result<Option<f64>> {
+    Ok(if pool.is_empty() {
+        None
+    } else {
+        Some(wasserstein_1(pool, truth)?)
+    })
+}
+
 /// The trajectory table in Markdown.
 pub fn markdown(rows: &[TrajRow]) -> String {
     let mut text = String::from(
@@ -134,19 +176,22 @@ pub fn markdown(rows: &[TrajRow]) -> String {
     );
     text.push_str(
         "acc. dist is the W1 distance of the pooled object-acceleration magnitudes (m/s²) to the \
-         held-out clips'; the paper's values, from its own capture, in brackets.\n\n\
+         held-out clips'; the paper's values, from its own capture, in brackets. The last two \
+         columns measure our training clips the same way: those of the row's mass are where a \
+         model that reproduced its training data exactly would land, and all of them, whatever \
+         their mass, where a perfect model without mass would.\n\n\
          | mass (kg) | peak speed GT (m/s) | peak speed ours | peak acc. GT (m/s²) | peak acc. ours \
-         | acc. dist ours | acc. dist w/o mass |\n|---|---|---|---|---|---|---|\n",
+         | acc. dist ours | acc. dist w/o mass | training clips, this mass | training clips, any \
+         mass |\n|---|---|---|---|---|---|---|---|---|\n",
     );
+    let or_dash = |value: Option<f64>| value.map_or_else(|| "–".to_owned(), |d| format!("{d:.3}"));
     for row in rows {
         let paper = PAPER_TABLE_4.iter().find(|p| p.0 == row.mass_kg);
         let bracket = |value: Option<f64>| value.map_or(String::new(), |v| format!(" [{v}]"));
-        let no_mass = row
-            .acc_dist_no_mass_m_s2
-            .map_or_else(|| "–".to_owned(), |d| format!("{d:.3}"));
+        let no_mass = or_dash(row.acc_dist_no_mass_m_s2);
         let _ = writeln!(
             text,
-            "| {} | {:.3} | {:.3} | {:.2} | {:.2} | {:.3}{} | {no_mass}{} |",
+            "| {} | {:.3} | {:.3} | {:.2} | {:.2} | {:.3}{} | {no_mass}{} | {} | {} |",
             row.mass_kg,
             row.truth_peak_speed_m_s,
             row.generated_peak_speed_m_s,
@@ -155,6 +200,8 @@ pub fn markdown(rows: &[TrajRow]) -> String {
             row.acc_dist_m_s2,
             bracket(paper.map(|p| p.1)),
             bracket(paper.map(|p| p.2)),
+            or_dash(row.acc_dist_training_m_s2),
+            or_dash(row.acc_dist_training_any_mass_m_s2),
         );
     }
     text

@@ -137,14 +137,16 @@ impl Generators {
 }
 
 /// The three recognisers.
-struct Judges {
+pub struct Judges {
     hands: (RecognizerConfig, Recognizer),
     trajectory: (RecognizerConfig, Recognizer),
     motion: (RecognizerConfig, Recognizer),
 }
 
 impl Judges {
-    fn load(dir: &Path, device: &Device) -> anyhow::Result<Judges> {
+    /// The recognisers `macs train recognizers` wrote into `dir`. Loaded before anything is
+    /// synthesized, so a missing one is reported at once, not after the motions.
+    pub fn load(dir: &Path, device: &Device) -> anyhow::Result<Judges> {
         let load = |input: RecognizerInput| -> anyhow::Result<(RecognizerConfig, Recognizer)> {
             let name = input.network_name();
             let Some((json, weights)) = read_network(dir, name)? else {
@@ -232,6 +234,7 @@ fn label_tensor(requests: &[MotionRequest], device: &Device) -> anyhow::Result<T
 /// Settings of the Table 1 run.
 pub struct VarietySettings<'a> {
     pub weights: &'a Path,
+    pub judges: &'a Judges,
     pub samples: usize,
     pub seed: u64,
     pub sampler: Sampler,
@@ -246,7 +249,7 @@ pub fn evaluate(
     settings: &VarietySettings,
 ) -> anyhow::Result<VarietyReport> {
     let device = Device::flex();
-    let judges = Judges::load(settings.weights, &device)?;
+    let judges = settings.judges;
     let frames = truth.first().map_or(120, Clip::frames);
     let radius_m = truth.first().map_or(0.1, Clip::object_radius_m);
     let truth_refs: Vec<&Clip> = truth.iter().collect();
@@ -311,7 +314,7 @@ pub fn evaluate(
         rows.push(generated_row);
     }
     let probe = mass_probe(
-        &judges,
+        judges,
         &diffusion_generators(ours, settings.sampler),
         truth,
         radius_m,

@@ -176,7 +176,8 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
                     .with_mass_conditioned(!args.no_mass)
                     .with_prediction(prediction)
                     .with_frame_padding(frame_padding)
-                    .with_block_conditioning(traj_conditioning);
+                    .with_block_conditioning(traj_conditioning)
+                    .with_mass_gain(args.traj_mass_gain);
                 let paper = TrajLossWeights::new();
                 let weights = TrajLossWeights {
                     vel: kept(LossTermArg::Vel, paper.vel),

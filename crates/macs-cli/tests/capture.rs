@@ -43,6 +43,28 @@ fn captures_a_tiny_dataset_and_reports_its_trends() {
     );
     let png = std::fs::read(dir.path().join("trends.png")).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+
+    // The statistics of a selection count exactly the clips it holds.
+    let clips_of = |selection: &[&str]| -> u64 {
+        let mut args = vec!["capture", "--stats", "data", "--json"];
+        args.extend(selection);
+        let (ok, stdout, stderr) = macs(dir.path(), &args);
+        if !ok {
+            assert!(stderr.contains("no clip"), "{selection:?}: {stderr}");
+            return 0;
+        }
+        let masses: Vec<serde_json::Value> = serde_json::from_str(stdout.trim()).unwrap();
+        masses.iter().map(|m| m["clips"].as_u64().unwrap()).sum()
+    };
+    let train = clips_of(&["--split", "train"]);
+    let held_out = clips_of(&["--split", "held-out"]);
+    assert_eq!(train + held_out, 4);
+    assert_eq!(
+        clips_of(&["--split", "test-take"]) + clips_of(&["--split", "test-subject"]),
+        held_out
+    );
+    assert_eq!(clips_of(&["--subjects", "0"]), 4);
+    assert_eq!(clips_of(&["--subjects", "3"]), 0);
 }
 
 #[test]

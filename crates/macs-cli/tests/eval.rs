@@ -56,6 +56,13 @@ fn a_quick_evaluation_writes_every_table() {
     let read = |name: &str| std::fs::read_to_string(dir.path().join(name)).unwrap();
     assert_eq!(read("again.md"), markdown);
     assert_eq!(read("again.json"), read("results.json"));
+    // The floor of Table 4: the training clips measured like a model. With one mass in the
+    // data, its own training clips and all of them are the same pool.
+    for row in report["trajectories"].as_array().unwrap() {
+        let floor = row["acc_dist_training_m_s2"].as_f64().unwrap();
+        assert!(floor.is_finite() && floor >= 0.0, "{row}");
+        assert_eq!(row["acc_dist_training_any_mass_m_s2"].as_f64(), Some(floor));
+    }
     let rows = report["plausibility"].as_array().unwrap();
     let methods: Vec<&str> = rows.iter().map(|r| r["method"].as_str().unwrap()).collect();
     assert_eq!(
@@ -114,6 +121,8 @@ fn an_evaluation_without_recognisers_says_how_to_get_them() {
     let (ok, _, stderr) = macs(dir.path(), &eval);
     assert!(!ok);
     assert!(stderr.contains("macs train recognizers"), "{stderr}");
+    // Said before the motions are synthesized, not after (minutes, in a full run).
+    assert!(!stderr.contains("synthesizing"), "{stderr}");
     assert!(!dir.path().join("results.md").exists(), "no partial report");
     std::fs::write(dir.path().join("broken.json"), "{\"data\": 3}").unwrap();
     let render = args("eval --from-json broken.json --out results.md");

@@ -72,13 +72,25 @@ pub fn condition_vector(
 /// `condition` `[batch, CONDITION_DIM]` with the mass feature zeroed: what a network trained
 /// without mass conditioning (the ablation of the paper's Table 4) sees, whatever the mass.
 pub fn without_mass(condition: Tensor<2>) -> Tensor<2> {
-    let mut mask = [1.0f32; CONDITION_DIM];
-    mask[0] = 0.0;
-    let mask: Tensor<2> = Tensor::from_data(
-        TensorData::new(mask.to_vec(), [1, CONDITION_DIM]),
+    with_mass_gain(condition, 0.0)
+}
+
+/// `condition` `[batch, CONDITION_DIM]` with the mass feature multiplied by `gain` and the
+/// action left alone.
+///
+/// A network's first layer could learn any gain itself, but Adam moves each weight by about
+/// the learning rate per step whatever its gradient, so the size of a feature sets how far a
+/// short run can take the network's response to it. The heavy training masses (2 to 4.9 kg)
+/// span only 0.39 of log₁₀ mass; a gain is how a model asks for a steeper response to them
+/// without changing the feature's contract ([`mass_feature`]).
+pub fn with_mass_gain(condition: Tensor<2>, gain: f32) -> Tensor<2> {
+    let mut scale = [1.0f32; CONDITION_DIM];
+    scale[0] = gain;
+    let scale: Tensor<2> = Tensor::from_data(
+        TensorData::new(scale.to_vec(), [1, CONDITION_DIM]),
         &condition.device(),
     );
-    condition * mask // [batch, CONDITION_DIM]
+    condition * scale // [batch, CONDITION_DIM]
 }
 
 /// Stacks per-sample condition vectors into the `[batch, CONDITION_DIM]` tensor a network

@@ -54,7 +54,7 @@ mod test_support;
 pub use beta_schedule::BetaSchedule;
 pub use condition::{
     CONDITION_DIM, REFERENCE_MASS_KG, condition_tensor, condition_vector, mass_feature,
-    without_mass,
+    with_mass_gain, without_mass,
 };
 pub use ddim::{DdimOptions, ddim_timesteps, sample_ddim};
 pub use ddpm::{DdpmOptions, DdpmVariance, sample_ddpm};

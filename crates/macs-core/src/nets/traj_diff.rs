@@ -10,7 +10,7 @@ use super::weights::{
     MAX_DIFFUSION_STEPS, MAX_DIFFUSION_WIDTH, NetworkConfig, check_groups, check_size,
 };
 use super::{BlockConditioning, FramePadding, TRAJ_CHANNELS, TrajDataStats, UNet1d, UNet1dConfig};
-use crate::diffusion::{DiffusionError, NoiseSchedule, Prediction, without_mass};
+use crate::diffusion::{DiffusionError, NoiseSchedule, Prediction, with_mass_gain};
 
 /// Everything that defines a TrajDiff model besides its weights: the network size, the
 /// diffusion length and the data normalisation it was trained with.
@@ -46,13 +46,18 @@ pub struct TrajDiffConfig {
     /// How each residual block takes the step, mass and action.
     #[config(default = "BlockConditioning::Shift")]
     pub block_conditioning: BlockConditioning,
+    /// The factor on the mass feature before the network's condition layer (see
+    /// [`with_mass_gain`]); 1 is the paper's plain feature.
+    #[config(default = 1.0)]
+    pub mass_gain: f32,
 }
 
 /// TrajDiff's denoiser: ε_θ(x_t, t, c), or x̂₀ when trained with [`Prediction::Sample`].
 #[derive(Module, Debug)]
 pub struct TrajDiff {
     unet: UNet1d,
-    mass_conditioned: bool,
+    /// The factor on the mass feature: the config's gain, or 0 without mass conditioning.
+    mass_gain: f32,
 }
 
 impl TrajDiffConfig {
@@ -100,7 +105,11 @@ impl TrajDiffConfig {
     pub fn init(&self, device: &Device) -> TrajDiff {
         TrajDiff {
             unet: self.unet().init(device),
-            mass_conditioned: self.mass_conditioned,
+            mass_gain: if self.mass_conditioned {
+                self.mass_gain
+            } else {
+                0.0
+            },
         }
     }
 }
@@ -110,10 +119,10 @@ impl TrajDiff {
     /// `[batch, 21, frames]` at the 0-based steps `t` (one per item) under the conditions
     /// `condition` `[batch, 7]`.
     pub fn forward(&self, x_t: Tensor<3>, t: &[usize], condition: Tensor<2>) -> Tensor<3> {
-        let condition = if self.mass_conditioned {
+        let condition = if self.mass_gain == 1.0 {
             condition
         } else {
-            without_mass(condition) // [batch, 7]
+            with_mass_gain(condition, self.mass_gain) // [batch, 7]
         };
         self.unet.forward(x_t, t, condition) // [batch, 21, frames]
     }
@@ -123,6 +132,12 @@ impl NetworkConfig for TrajDiffConfig {
     fn check(&self) -> Result<(), String> {
         check_size("base_channels", self.base_channels, MAX_DIFFUSION_WIDTH)?;
         check_groups(self.base_channels, self.norm_groups)?;
+        if !(self.mass_gain.is_finite() && self.mass_gain > 0.0) {
+            return Err(format!(
+                "mass_gain must be finite and positive, not {}",
+                self.mass_gain
+            ));
+        }
         check_size("diffusion_steps", self.diffusion_steps, MAX_DIFFUSION_STEPS)
     }
 }
@@ -134,6 +149,7 @@ mod tests {
     use burn::store::ModuleRecord;
 
     use super::*;
+    use crate::action::Action;
     use crate::diffusion::{NoiseSource, condition_tensor, condition_vector};
 
     fn config() -> TrajDiffConfig {
@@ -187,5 +203,38 @@ mod tests {
             model.forward(x.clone(), &[7], c).into_data()
         };
         assert_eq!(run(0.175), run(4.9));
+    }
+
+    #[test]
+    fn a_mass_gain_reads_the_mass_as_its_power() {
+        // log₁₀ of 2 kg times 3 is log₁₀ of 8 kg: the same weights must agree.
+        let device = Device::flex();
+        let plain = config().init(&device);
+        let gained = config().with_mass_gain(3.0).init(&device);
+        let x: Tensor<3> = NoiseSource::new(5).gaussian([1, 21, 12], &device);
+        let run = |model: &TrajDiff, mass| {
+            let c = condition_tensor(
+                &[condition_vector(mass, Some(Action::Lift)).unwrap()],
+                &device,
+            );
+            model.forward(x.clone(), &[7], c).into_data()
+        };
+        let (a, b) = (run(&gained, 2.0), run(&plain, 8.0));
+        let gap = (a.iter::<f32>().zip(b.iter::<f32>()))
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f32::max);
+        assert!(gap < 1e-5, "{gap}");
+        assert_ne!(run(&gained, 2.0), run(&plain, 2.0));
+        // At 1 kg the feature is 0 whatever the gain.
+        assert_eq!(run(&gained, 1.0), run(&plain, 1.0));
+    }
+
+    #[test]
+    fn a_gain_no_model_could_load_is_refused() {
+        for gain in [0.0, -1.0, f32::NAN, f32::INFINITY] {
+            let reason = config().with_mass_gain(gain).check().unwrap_err();
+            assert!(reason.contains("mass_gain"), "{reason}");
+        }
+        assert!(config().with_mass_gain(4.0).check().is_ok());
     }
 }

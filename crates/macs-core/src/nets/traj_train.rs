@@ -5,7 +5,7 @@
 use burn::optim::{GradientsParams, ModuleOptimizer};
 use burn::tensor::Device;
 
-use super::weights::config_json;
+use super::weights::{NetworkConfig, config_json};
 use super::{
     NetError, Trainable, TrajBatch, TrajDataStats, TrajDiff, TrajDiffConfig, TrajLossValues,
     TrajLossWeights, traj_loss, trajectory_batch,
@@ -100,8 +100,9 @@ impl TrajTraining {
     ///
     /// # Errors
     ///
-    /// [`NetError::EmptyBatch`] for no clips, [`NetError::Diffusion`] for a config with no
-    /// diffusion steps.
+    /// [`NetError::EmptyBatch`] for no clips, [`NetError::Config`] for sizes or a mass gain
+    /// no model can be loaded with, [`NetError::Diffusion`] for a config with no diffusion
+    /// steps.
     pub fn new(
         config: TrajDiffConfig,
         weights: TrajLossWeights,
@@ -111,6 +112,10 @@ impl TrajTraining {
             stats: TrajDataStats::from_clips(&clips)?,
             ..config
         };
+        // A config that loading would refuse is refused before hours of training.
+        config.check().map_err(|reason| NetError::Config {
+            reason: format!("traj: {reason}"),
+        })?;
         let schedule = config.schedule()?;
         Ok(Self {
             config,
