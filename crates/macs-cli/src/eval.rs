@@ -110,7 +110,9 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
             |split| split == Split::Train,
             "training",
             TrainingTrack::of,
-        )?;
+        )?
+        .into_iter()
+        .collect::<anyhow::Result<Vec<_>>>()?;
         eval_traj::evaluate((&truth, &training), &masses, ours, (args.seed, sampler))
     })?;
     if let Some(dir) = &args.plots {

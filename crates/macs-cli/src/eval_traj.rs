@@ -40,18 +40,19 @@ pub struct TrajRow {
     pub acc_dist_training_any_mass_m_s2: Option<f64>,
 }
 
-/// The object centres of one training clip, and its mass.
+/// The object-acceleration magnitudes of one training clip, and its mass: all Table 4 needs
+/// of it, computed once as the clip is read.
 pub struct TrainingTrack {
     pub mass_kg: f64,
-    pub centres: Vec<DVec3>,
+    pub accelerations_m_s2: Vec<f64>,
 }
 
 impl TrainingTrack {
-    pub fn of(clip: Clip) -> Self {
-        Self {
+    pub fn of(clip: Clip) -> anyhow::Result<Self> {
+        Ok(Self {
             mass_kg: clip.mass_kg(),
-            centres: object_centres(&clip),
-        }
+            accelerations_m_s2: accelerations(&object_centres(&clip), clip.fps())?,
+        })
     }
 }
 
@@ -85,13 +86,13 @@ pub fn evaluate(
         model.poses(sample)?.iter().map(|t| centres(t)).collect()
     };
 
-    let training_of = |wanted: &dyn Fn(f64) -> bool| -> Vec<Vec<DVec3>> {
+    let training_of = |wanted: &dyn Fn(f64) -> bool| -> Vec<f64> {
         (training.iter())
             .filter(|track| wanted(track.mass_kg))
-            .map(|track| track.centres.clone())
+            .flat_map(|track| track.accelerations_m_s2.iter().copied())
             .collect()
     };
-    let training_any_mass = summarise(&training_of(&|_| true), fps)?.1;
+    let training_any_mass = training_of(&|_| true);
     let (mut rows, mut pools) = (Vec::new(), Vec::new());
     for &mass in masses {
         let of_mass = |tracks: &[Vec<DVec3>]| -> Vec<Vec<DVec3>> {
@@ -112,7 +113,7 @@ pub fn evaluate(
         let (our_motion, our_acc) = summarise(&ours, fps)?;
         let acc_dist_no_mass =
             wasserstein_1(&summarise(&of_mass(&generated_no_mass), fps)?.1, &truth_acc)?;
-        let training_acc = summarise(&training_of(&|m| m == mass), fps)?.1;
+        let training_acc = training_of(&|m| m == mass);
         rows.push(TrajRow {
             mass_kg: mass,
             samples: ours.len(),
@@ -144,12 +145,7 @@ fn summarise(tracks: &[Vec<DVec3>], fps: f64) -> anyhow::Result<(ObjectMotion, V
         let motion = ObjectMotion::of_track(track, &vec![false; track.len()], fps)?;
         speed += motion.peak_speed_m_s;
         peak += motion.peak_held_acceleration_m_s2;
-        let flat: Vec<f32> = track
-            .iter()
-            .flat_map(|c| [c.x as f32, c.y as f32, c.z as f32])
-            .collect();
-        let view = ndarray::ArrayView2::from_shape((track.len(), 3), &flat)?;
-        pooled.extend(track_accelerations(view, fps)?);
+        pooled.extend(accelerations(track, fps)?);
     }
     let n = tracks.len().max(1) as f64;
     let motion = ObjectMotion {
@@ -157,6 +153,16 @@ fn summarise(tracks: &[Vec<DVec3>], fps: f64) -> anyhow::Result<(ObjectMotion, V
         peak_held_acceleration_m_s2: peak / n,
     };
     Ok((motion, pooled))
+}
+
+/// The acceleration magnitudes of one object track (m/s²).
+fn accelerations(track: &[DVec3], fps: f64) -> anyhow::Result<Vec<f64>> {
+    let flat: Vec<f32> = track
+        .iter()
+        .flat_map(|c| [c.x as f32, c.y as f32, c.z as f32])
+        .collect();
+    let view = ndarray::ArrayView2::from_shape((track.len(), 3), &flat)?;
+    Ok(track_accelerations(view, fps)?)
 }
 
 /// W1 from `pool` to `truth`, or `None` for an empty pool (a held-out mass with no training

@@ -5,7 +5,7 @@
 use burn::optim::{GradientsParams, ModuleOptimizer};
 use burn::tensor::Device;
 
-use super::weights::{NetworkConfig, config_json};
+use super::weights::{check_config, config_json};
 use super::{
     NetError, Trainable, TrajBatch, TrajDataStats, TrajDiff, TrajDiffConfig, TrajLossValues,
     TrajLossWeights, traj_loss, trajectory_batch,
@@ -113,9 +113,7 @@ impl TrajTraining {
             ..config
         };
         // A config that loading would refuse is refused before hours of training.
-        config.check().map_err(|reason| NetError::Config {
-            reason: format!("traj: {reason}"),
-        })?;
+        check_config(&config, "traj")?;
         let schedule = config.schedule()?;
         Ok(Self {
             config,

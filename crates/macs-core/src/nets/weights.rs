@@ -70,10 +70,16 @@ pub fn parse_config<C: NetworkConfig>(json: &[u8], model: &'static str) -> Resul
     let config: C = serde_json::from_slice(json).map_err(|error| NetError::Config {
         reason: format!("{model}: {error}"),
     })?;
+    check_config(&config, model)?;
+    Ok(config)
+}
+
+/// [`NetworkConfig::check`] as a [`NetError::Config`] naming `model`: loading and training
+/// refuse the same configs with the same words.
+pub(crate) fn check_config<C: NetworkConfig>(config: &C, model: &str) -> Result<(), NetError> {
     config.check().map_err(|reason| NetError::Config {
         reason: format!("{model}: {reason}"),
-    })?;
-    Ok(config)
+    })
 }
 
 /// The `config.json` text of a network config, the inverse of [`parse_config`].
