@@ -109,3 +109,46 @@ pub enum PipelineError {
         reason: String,
     },
 }
+
+/// An error and its causes as one line, each said once. Our errors repeat their cause's text
+/// in their own message, so that `to_string` alone tells a library user everything, and also
+/// expose it as `source()`; printing the whole chain (anyhow's `{:#}`) would then say the
+/// same reason two or three times. A cause whose text already ends the line is left out.
+pub fn describe(error: &(dyn std::error::Error + 'static)) -> String {
+    let mut line = String::new();
+    for cause in std::iter::successors(Some(error), |e| e.source()) {
+        let message = cause.to_string();
+        if !line.ends_with(&message) {
+            if !line.is_empty() {
+                line.push_str(": ");
+            }
+            line.push_str(&message);
+        }
+    }
+    line
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_cause_already_in_the_message_is_said_once() {
+        let io = std::io::Error::other("disk full");
+        let error = PipelineError::Read {
+            path: "clip.npz".into(),
+            source: io,
+        };
+        assert_eq!(error.to_string(), "cannot read clip.npz: disk full");
+        assert_eq!(describe(&error), "cannot read clip.npz: disk full");
+        // A context above it that does not repeat it is kept, and so is the rest.
+        #[derive(Debug, thiserror::Error)]
+        #[error("loading the motion")]
+        struct Loading(#[source] PipelineError);
+        assert_eq!(
+            describe(&Loading(error)),
+            "loading the motion: cannot read clip.npz: disk full"
+        );
+    }
+}

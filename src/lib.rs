@@ -53,7 +53,7 @@ mod test_support;
 pub mod weights;
 
 pub use drawn_path::{PathFormat, parse_drawn_path, read_drawn_path};
-pub use error::PipelineError;
+pub use error::{PipelineError, describe};
 pub use motion::{Motion, MotionSample, StageTimings};
 pub use pipeline::{ACCEPTED_MASS_KG, FPS, Pipeline, TRUSTED_MASS_KG};
 pub use request::{ObjectShape, Request, SamplerChoice};

@@ -166,6 +166,9 @@ pub enum TableArg {
     /// TrajDiff per training mass: peak speed and acceleration, acc. dist with and without mass
     /// conditioning (Table 4; the second column needs traj_no_mass/ in --weights).
     Traj,
+    /// TrajDiff's peak speed and acceleration at twelve masses over the whole trusted range
+    /// (0.05–10 kg), drawn with common noise: does a heavier object always move slower?
+    Sweep,
     /// The whole pipeline per training mass: bone lengths, hand accelerations, palm share,
     /// m_col / m_dist / m_touch.
     Cascade,
@@ -185,8 +188,9 @@ pub enum TableArg {
 
 impl TableArg {
     /// Every table.
-    pub const ALL: [TableArg; 6] = [
+    pub const ALL: [TableArg; 7] = [
         TableArg::Traj,
+        TableArg::Sweep,
         TableArg::Cascade,
         TableArg::Variety,
         TableArg::Plausibility,
@@ -402,6 +406,10 @@ pub struct CaptureArgs {
     /// Sphere masses in kg, comma-separated (default the paper's 0.175,2,3.6,3.9,4.9).
     #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     pub masses: Option<Vec<f64>>,
+    /// Further masses in kg, comma-separated, captured for training alone (the training takes
+    /// of the training subjects), so that the held-out split stays that of --masses.
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    pub training_only_masses: Option<Vec<f64>>,
     /// Actions, comma-separated (default all six).
     #[arg(long, value_delimiter = ',')]
     pub actions: Option<Vec<macs::core::action::Action>>,

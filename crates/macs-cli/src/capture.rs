@@ -35,6 +35,9 @@ fn config_of(args: &CaptureArgs) -> anyhow::Result<CaptureConfig> {
     if let Some(masses) = &args.masses {
         config.masses_kg = masses.clone();
     }
+    if let Some(masses) = &args.training_only_masses {
+        config.training_only_masses_kg = masses.clone();
+    }
     if let Some(actions) = &args.actions {
         config.actions = actions.clone();
     }

@@ -2,6 +2,7 @@
 //! in tables laid out like the paper's (each table's module says what it measures):
 //!
 //! - `traj` ([`crate::eval_traj`]): TrajDiff per mass, with and without mass (Table 4);
+//! - `sweep` ([`crate::eval_sweep`]): TrajDiff's response over the whole trusted mass range;
 //! - `cascade` ([`crate::eval_cascade`]): the whole pipeline per mass;
 //! - `variety` ([`crate::eval_variety`]): Table 1 and the mass probe;
 //! - `plausibility` ([`crate::eval_plausibility`]): Table 2 and the fit's ablations;
@@ -21,9 +22,10 @@ use crate::args::{EvalArgs, SamplerArg, TableArg};
 use crate::clips::{load_clips, load_clips_as};
 use crate::eval_cascade::{self, CascadeRow};
 use crate::eval_hand_terms::{self, HandTerms};
-use crate::eval_motions::OurMotions;
+use crate::eval_motions::{OurMotions, load_pipeline};
 use crate::eval_plausibility::{self, PlausibilityRow};
 use crate::eval_plots;
+use crate::eval_sweep::{self, SweepRow};
 use crate::eval_targets::{self, Target};
 use crate::eval_timing::{self, TimingRow};
 use crate::eval_traj::{self, TrainingTrack, TrajRow};
@@ -38,6 +40,9 @@ struct Report {
     samples_per_condition: usize,
     quick: bool,
     trajectories: Option<Vec<TrajRow>>,
+    /// `None` in reports from before the sweep existed, as for a table not asked for.
+    #[serde(default)]
+    sweep: Option<Vec<SweepRow>>,
     cascade: Option<Vec<CascadeRow>>,
     cascade_networks: Vec<String>,
     variety: Option<VarietyReport>,
@@ -115,6 +120,26 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         .collect::<anyhow::Result<Vec<_>>>()?;
         eval_traj::evaluate((&truth, &training), &masses, ours, (args.seed, sampler))
     })?;
+    let sweep = timed("mass sweep", wants(TableArg::Sweep).then_some(()), |()| {
+        let loaded;
+        let pipeline = match ours {
+            Some(ours) => &ours.pipeline,
+            None => {
+                loaded = load_pipeline(weights, guidance)?.0;
+                &loaded
+            }
+        };
+        let clip_shape = (
+            truth.first().map_or(120, Clip::frames),
+            truth.first().map_or(30.0, Clip::fps),
+        );
+        eval_sweep::evaluate(
+            pipeline.trajectory_generator(),
+            samples,
+            clip_shape,
+            (args.seed, sampler),
+        )
+    })?;
     if let Some(dir) = &args.plots {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
@@ -165,6 +190,7 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         samples_per_condition: samples,
         quick: args.quick,
         trajectories: trajectories.map(|(rows, _)| rows),
+        sweep,
         cascade_networks: ours.map_or_else(Vec::new, |o| o.sources.clone()),
         cascade: cascade.as_ref().map(|c| c.rows.clone()),
         variety,
@@ -181,6 +207,7 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
 fn targets_of(report: &Report) -> Vec<Target> {
     eval_targets::check(eval_targets::Tables {
         trajectories: report.trajectories.as_deref(),
+        sweep: report.sweep.as_deref(),
         variety: report.variety.as_ref(),
         plausibility: report.plausibility.as_deref(),
         hand_terms: report.hand_terms.as_ref(),
@@ -246,6 +273,9 @@ fn markdown(report: &Report) -> String {
     text.push_str(&eval_targets::markdown(&report.targets));
     if let Some(rows) = &report.trajectories {
         text.push_str(&eval_traj::markdown(rows));
+    }
+    if let Some(rows) = &report.sweep {
+        text.push_str(&eval_sweep::markdown(rows));
     }
     if let Some(rows) = &report.cascade {
         text.push_str(&eval_cascade::markdown(rows, &report.cascade_networks));

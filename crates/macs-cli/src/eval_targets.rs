@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::eval_hand_terms::{HandTerms, PAPER_TABLE_3};
 use crate::eval_plausibility::{PAPER_TABLE_2, PlausibilityRow};
+use crate::eval_sweep::{self, SweepRow};
 use crate::eval_timing::TimingRow;
 use crate::eval_traj::TrajRow;
 use crate::eval_variety::{VarietyReport, VarietyRow};
@@ -30,6 +31,7 @@ pub struct Target {
 #[derive(Clone, Copy, Default)]
 pub struct Tables<'a> {
     pub trajectories: Option<&'a [TrajRow]>,
+    pub sweep: Option<&'a [SweepRow]>,
     pub variety: Option<&'a VarietyReport>,
     pub plausibility: Option<&'a [PlausibilityRow]>,
     pub hand_terms: Option<&'a HandTerms>,
@@ -50,6 +52,9 @@ pub fn check(tables: Tables) -> Vec<Target> {
     }
     if let Some(rows) = tables.trajectories {
         mass_conditioning(rows, &mut targets);
+    }
+    if let Some(rows) = tables.sweep {
+        mass_response(rows, &mut targets);
     }
     if let Some(rows) = tables.timing {
         timing(rows, &mut targets);
@@ -242,6 +247,46 @@ fn mass_conditioning(rows: &[TrajRow], targets: &mut Vec<Target>) {
     );
 }
 
+/// The sweep: a heavier object never moves faster or accelerates harder, anywhere in the
+/// trusted range. Not a target of the issue's list, but what its "heavier → lower peak
+/// speed and acceleration" asks of a mass slider.
+fn mass_response(rows: &[SweepRow], targets: &mut Vec<Target>) {
+    let (Some(lightest), Some(heaviest)) = (rows.first(), rows.last()) else {
+        return;
+    };
+    type Peak = fn(&SweepRow) -> f64;
+    let peaks: [(&str, &str, Peak); 2] = [
+        ("speed", "m/s", |r| r.peak_speed_m_s),
+        ("acceleration", "m/s²", |r| r.peak_acceleration_m_s2),
+    ];
+    for (name, unit, peak) in peaks {
+        let rises = eval_sweep::rises(rows, peak);
+        let listed: Vec<String> = rises
+            .iter()
+            .map(|(lighter, heavier)| format!("{lighter} → {heavier} kg"))
+            .collect();
+        let measured = format!(
+            "{:.2} → {:.2} {unit}; {}",
+            peak(lightest),
+            peak(heaviest),
+            if listed.is_empty() {
+                "no rise".to_owned()
+            } else {
+                format!("rises at {}", listed.join(", "))
+            }
+        );
+        push(
+            targets,
+            &format!(
+                "peak {name} falls with mass over {}–{} kg (mass sweep)",
+                lightest.mass_kg, heaviest.mass_kg
+            ),
+            measured,
+            rises.is_empty() && peak(heaviest) < peak(lightest),
+        );
+    }
+}
+
 /// Table 5: RatioNet's timing beats uniform timing at every mass.
 fn timing(rows: &[TimingRow], targets: &mut Vec<Target>) {
     if rows.is_empty() {
@@ -372,6 +417,42 @@ mod tests {
         assert!(!lost[0].met);
         // Without the no-mass network there is nothing to decide.
         assert!(check_rows(&[row(2.0, 0.6, None)]).is_empty());
+    }
+
+    #[test]
+    fn the_sweep_must_fall_with_mass() {
+        let row = |mass_kg, peak_speed_m_s, peak_acceleration_m_s2| SweepRow {
+            mass_kg,
+            draws: 6,
+            peak_speed_m_s,
+            peak_acceleration_m_s2,
+        };
+        let sweep = [
+            row(0.05, 1.4, 14.0),
+            row(1.0, 1.1, 15.0),
+            row(10.0, 0.3, 2.0),
+        ];
+        let targets = check(Tables {
+            sweep: Some(&sweep),
+            ..Tables::default()
+        });
+        assert_eq!(
+            verdicts(&targets),
+            [
+                (
+                    "peak speed falls with mass over 0.05–10 kg (mass sweep)",
+                    true
+                ),
+                (
+                    "peak acceleration falls with mass over 0.05–10 kg (mass sweep)",
+                    false
+                ),
+            ]
+        );
+        assert_eq!(
+            targets[1].measured,
+            "14.00 → 2.00 m/s²; rises at 0.05 → 1 kg"
+        );
     }
 
     #[test]

@@ -9,6 +9,7 @@ mod eval_hand_terms;
 mod eval_motions;
 mod eval_plausibility;
 mod eval_plots;
+mod eval_sweep;
 mod eval_targets;
 mod eval_timing;
 mod eval_traj;
@@ -31,7 +32,7 @@ fn main() -> ExitCode {
     match run(Args::parse()) {
         Ok(()) => ExitCode::SUCCESS,
         Err(error) => {
-            eprintln!("error: {error:#}");
+            eprintln!("error: {}", macs::describe(error.as_ref()));
             ExitCode::FAILURE
         }
     }

@@ -78,6 +78,10 @@ fn bad_requests_fail_with_a_message_and_write_nothing() {
             "unknown action",
         ),
         (vec!["capture", "--out", "d", "--takes", "0"], "take"),
+        (
+            vec!["capture", "--out", "e", "--training-only-masses", "2"],
+            "mass 2 kg is listed twice",
+        ),
         (vec!["capture", "--stats", "missing"], "missing"),
         (vec!["capture"], "--out"),
     ] {
@@ -85,7 +89,17 @@ fn bad_requests_fail_with_a_message_and_write_nothing() {
         assert!(!ok, "{args:?} succeeded");
         assert!(stderr.contains(expected), "{args:?}: {stderr}");
     }
-    for name in ["a", "b", "c", "d"] {
+    for name in ["a", "b", "c", "d", "e"] {
         assert!(!dir.path().join(name).join("manifest.json").exists());
     }
+    // A mass beyond a subject's strength names the take, and says why once.
+    let heavy = "capture --out f --masses 10 --subjects 0 --takes 1 --actions lift --frames 8";
+    let (ok, _, stderr) = macs(dir.path(), &heavy.split(' ').collect::<Vec<_>>());
+    assert!(!ok);
+    assert!(
+        stderr.contains("take 0 of subject 0 (lift, 10 kg)"),
+        "{stderr}"
+    );
+    assert_eq!(stderr.matches("force budget").count(), 1, "{stderr}");
+    assert!(!dir.path().join("f").join("manifest.json").exists());
 }

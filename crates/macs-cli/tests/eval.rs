@@ -28,6 +28,7 @@ fn a_quick_evaluation_writes_every_table() {
     for heading in [
         "Targets",
         "Table 4",
+        "Mass sweep",
         "whole cascade",
         "Table 1",
         "Mass probe",
@@ -41,11 +42,11 @@ fn a_quick_evaluation_writes_every_table() {
         serde_json::from_slice(&std::fs::read(dir.path().join("results.json")).unwrap()).unwrap();
     // The verdict comes first and covers the targets the measured tables decide: Table 2's
     // three and its ablations' three, Table 1's eight and the probe, Table 4's (traj_no_mass
-    // ships) and Table 5's. Table 3 has none here: its ablations (hand_no_vel, hand_no_acc)
+    // ships), the mass sweep's two and Table 5's. Table 3 has none here: its ablations (hand_no_vel, hand_no_acc)
     // are not shipped.
     assert!(markdown.find("## Targets").unwrap() < markdown.find("## Table 4").unwrap());
     let targets = report["targets"].as_array().unwrap();
-    assert_eq!(targets.len(), 6 + 9 + 1 + 1, "{targets:#?}");
+    assert_eq!(targets.len(), 6 + 9 + 1 + 2 + 1, "{targets:#?}");
     for target in targets {
         assert!(target["met"].is_boolean(), "{target}");
     }
@@ -62,6 +63,15 @@ fn a_quick_evaluation_writes_every_table() {
         let floor = row["acc_dist_training_m_s2"].as_f64().unwrap();
         assert!(floor.is_finite() && floor >= 0.0, "{row}");
         assert_eq!(row["acc_dist_training_any_mass_m_s2"].as_f64(), Some(floor));
+    }
+    // The sweep covers the trusted range with one draw per action (--quick) at every mass.
+    let sweep = report["sweep"].as_array().unwrap();
+    assert_eq!(sweep.len(), 12);
+    assert_eq!(sweep[0]["mass_kg"].as_f64(), Some(0.05));
+    assert_eq!(sweep[11]["mass_kg"].as_f64(), Some(10.0));
+    for row in sweep {
+        assert_eq!(row["draws"].as_u64(), Some(6), "{row}");
+        assert!(row["peak_speed_m_s"].as_f64().unwrap() > 0.0, "{row}");
     }
     let rows = report["plausibility"].as_array().unwrap();
     let methods: Vec<&str> = rows.iter().map(|r| r["method"].as_str().unwrap()).collect();

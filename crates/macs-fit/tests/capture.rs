@@ -182,6 +182,7 @@ fn small_config(seed: u64) -> CaptureConfig {
         seed,
         subjects: vec![0, 1],
         masses_kg: vec![0.175, 4.9],
+        training_only_masses_kg: Vec::new(),
         actions: vec![Action::Throw, Action::Pass],
         takes: 2,
         held_out_subject: Some(1),
@@ -251,6 +252,29 @@ fn the_same_seed_writes_the_same_bytes_whatever_the_thread_count() {
     assert_ne!(files_of(c.path()), fa);
     capture_dataset(&config, a.path(), "test", &|_, _| {}).unwrap();
     assert_eq!(files_of(a.path()), fb);
+
+    // A training-only mass adds training clips and leaves every other file but the manifest.
+    let gaps = CaptureConfig {
+        training_only_masses_kg: vec![1.0],
+        ..config
+    };
+    capture_dataset(&gaps, a.path(), "test", &|_, _| {}).unwrap();
+    let with_gap = files_of(a.path());
+    let manifest = Path::new("manifest.json");
+    let added: Vec<_> = with_gap.keys().filter(|k| !fb.contains_key(*k)).collect();
+    assert_eq!(added.len(), 2, "{added:?}"); // one training take of one subject, two actions
+    assert!(added.iter().all(|k| k.to_string_lossy().contains("_m1_")));
+    assert!(fb.iter().all(|(k, v)| k == manifest || with_gap[k] == *v));
+    let dataset = Dataset::open(a.path()).unwrap();
+    let count = |split| dataset.clips(Some(split)).count();
+    assert_eq!(
+        (
+            count(Split::Train),
+            count(Split::TestTake),
+            count(Split::TestSubject)
+        ),
+        (6, 4, 8)
+    );
 }
 
 #[test]

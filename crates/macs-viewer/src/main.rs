@@ -122,7 +122,7 @@ fn main() -> ExitCode {
             ExitCode::SUCCESS
         }
         Err(error) => {
-            eprintln!("macs-viewer: {error:#}");
+            eprintln!("macs-viewer: {}", macs::describe(error.as_ref()));
             ExitCode::FAILURE
         }
     }

@@ -27,6 +27,11 @@ pub struct CaptureConfig {
     pub subjects: Vec<u32>,
     /// Sphere masses, kg.
     pub masses_kg: Vec<f64>,
+    /// Further sphere masses captured for training alone: only the training takes of the
+    /// training subjects, so that the held-out split, and every number measured on it, stays
+    /// the protocol of `masses_kg`. They fill the gaps in log mass between and beyond the
+    /// paper's five masses, where a network conditioned on mass otherwise has to guess.
+    pub training_only_masses_kg: Vec<f64>,
     /// Actions.
     pub actions: Vec<Action>,
     /// Takes per subject, mass and action.
@@ -45,6 +50,7 @@ impl Default for CaptureConfig {
             seed: 2026,
             subjects: (0..5).collect(),
             masses_kg: TRAINING_MASSES_KG.to_vec(),
+            training_only_masses_kg: Vec::new(),
             actions: Action::ALL.to_vec(),
             takes: 20,
             clip: ClipSettings::default(),
@@ -66,13 +72,26 @@ impl CaptureConfig {
         }
     }
 
-    /// Every take of the protocol in a fixed order.
+    /// Every mass captured, the protocol's first, then the training-only ones.
+    pub fn all_masses_kg(&self) -> impl Iterator<Item = f64> + '_ {
+        self.masses_kg
+            .iter()
+            .chain(&self.training_only_masses_kg)
+            .copied()
+    }
+
+    /// Every take of the protocol in a fixed order. A take's seed does not depend on its mass,
+    /// so adding masses leaves the clips of the others as they were.
     pub fn jobs(&self) -> Vec<(u32, TakeSpec)> {
         let mut jobs = Vec::new();
         for &subject in &self.subjects {
-            for &mass_kg in &self.masses_kg {
+            for (m, mass_kg) in self.all_masses_kg().enumerate() {
+                let training_only = m >= self.masses_kg.len();
                 for &action in &self.actions {
                     for take in 0..self.takes {
+                        if training_only && self.split_of(subject, take) != Split::Train {
+                            continue;
+                        }
                         jobs.push((
                             subject,
                             TakeSpec {
@@ -98,12 +117,13 @@ impl CaptureConfig {
         {
             return bad("at least one subject, mass, action and take are needed".into());
         }
-        if let Some(m) = self
-            .masses_kg
-            .iter()
-            .find(|m| !(m.is_finite() && **m > 0.0))
-        {
+        if let Some(m) = self.all_masses_kg().find(|m| !(m.is_finite() && *m > 0.0)) {
             return bad(format!("mass {m} kg is not a positive number"));
+        }
+        let mut masses: Vec<f64> = self.all_masses_kg().collect();
+        masses.sort_by(f64::total_cmp);
+        if let Some(pair) = masses.windows(2).find(|pair| pair[0] == pair[1]) {
+            return bad(format!("mass {} kg is listed twice", pair[0]));
         }
         let ClipSettings {
             frames,
@@ -189,9 +209,8 @@ pub fn capture_dataset(
         })
         .collect::<Result<_, _>>()?;
     let objects: Vec<Object> = config
-        .masses_kg
-        .iter()
-        .map(|&m| {
+        .all_masses_kg()
+        .map(|m| {
             Object::sphere(config.clip.radius_m, m).map_err(|e| DatasetError::Config(e.to_string()))
         })
         .collect::<Result<_, _>>()?;
@@ -206,9 +225,8 @@ pub fn capture_dataset(
                 .position(|id| id == subject_id)
                 .unwrap_or(0);
             let m = config
-                .masses_kg
-                .iter()
-                .position(|m| *m == spec.mass_kg)
+                .all_masses_kg()
+                .position(|m| m == spec.mass_kg)
                 .unwrap_or(0);
             let entry = capture_one(config, dir, &subjects[s], &hands[s], &objects[m], spec);
             progress(done.fetch_add(1, Ordering::Relaxed) + 1, jobs.len());
@@ -280,5 +298,47 @@ fn subject_entry(subject: &Subject) -> SubjectEntry {
         id: subject.id,
         name: subject.name.clone(),
         parameters,
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn training_only_masses_add_training_takes_and_change_no_other() {
+        let paper = CaptureConfig {
+            takes: 4,
+            ..CaptureConfig::default()
+        };
+        let gaps = CaptureConfig {
+            training_only_masses_kg: vec![0.5, 1.0],
+            ..paper.clone()
+        };
+        let (before, after) = (paper.jobs(), gaps.jobs());
+        let is_paper_mass = |(_, spec): &&(u32, TakeSpec)| paper.masses_kg.contains(&spec.mass_kg);
+        assert_eq!(
+            after.iter().filter(is_paper_mass).collect::<Vec<_>>(),
+            before.iter().collect::<Vec<_>>()
+        );
+        let added: Vec<_> = after.iter().filter(|job| !is_paper_mass(job)).collect();
+        // Four training subjects, two training takes each, six actions, two masses.
+        assert_eq!(added.len(), 4 * 2 * 6 * 2);
+        assert!(
+            added
+                .iter()
+                .all(|(subject, spec)| gaps.split_of(*subject, spec.take) == Split::Train)
+        );
+    }
+
+    #[test]
+    fn a_mass_listed_twice_is_refused() {
+        let config = CaptureConfig {
+            training_only_masses_kg: vec![1.0, 2.0],
+            ..CaptureConfig::default()
+        };
+        let error = config.validate().unwrap_err().to_string();
+        assert!(error.contains("mass 2 kg is listed twice"), "{error}");
     }
 }
