@@ -15,11 +15,15 @@ use macs::core::nets::{
 use crate::args::PackArgs;
 
 /// The network folders `macs train` writes, by the network they hold.
-const FOLDERS: [(&str, &str); 13] = [
+const FOLDERS: [(&str, &str); 17] = [
     ("traj", "traj"),
     ("traj_no_mass", "traj"),
+    ("traj_no_vel", "traj"),
+    ("traj_no_acc", "traj"),
     ("hand", "hand"),
     ("hand_no_mass", "hand"),
+    ("hand_no_vel", "hand"),
+    ("hand_no_acc", "hand"),
     ("contact", "contact"),
     ("ratio", "ratio"),
     ("recognizer_hands", "recognizer"),

@@ -56,6 +56,21 @@ fn trains_resumes_and_refuses_what_it_cannot_continue() {
     let (ok, _, stderr) = train(&["--steps", "4", "--restart"]);
     assert!(ok, "{stderr}");
 
+    // An ablation trains into its own folder, and `macs pack` halves it like the others.
+    let (ok, _, stderr) = train(&["--steps", "1", "--without", "vel"]);
+    assert!(ok, "{stderr}");
+    let (ok, stdout, stderr) = macs(dir.path(), &["pack", "--from", "runs", "--out", "packed"]);
+    assert!(ok, "{stderr}");
+    for folder in ["traj", "traj_no_vel"] {
+        assert!(stdout.contains(&format!("{folder}: ")), "{stdout}");
+        let size = |root: &str| {
+            let path = dir.path().join(root).join(folder).join("weights.bpk");
+            std::fs::metadata(path).unwrap().len() as f64
+        };
+        let ratio = size("packed") / size("runs");
+        assert!((0.45..0.55).contains(&ratio), "{folder}: {ratio}");
+    }
+
     // One half of a baseline trains alone, at the width asked for; the width is refused
     // for a network that is not a baseline.
     let (ok, _, stderr) = macs(
