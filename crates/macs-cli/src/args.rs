@@ -280,9 +280,10 @@ pub struct TrainArgs {
     pub traj_conditioning: ConditioningArg,
     /// The factor on TrajDiff's log₁₀-mass feature before its condition layer. 4 lets a run
     /// of this length tell the heavy training masses apart (they lie within 0.39 of each
-    /// other in log mass), but it left the masses between and beyond the training ones
-    /// untrained, so the shipped TrajDiff keeps the plain feature, 1 (BENCHMARKS.md). It does
-    /// nothing with --no-mass.
+    /// other in log mass); the shipped TrajDiff uses it, but only with the capture's gap
+    /// masses (`macs capture --training-only-masses`): on the five paper masses alone it bends
+    /// the response between and beyond them (BENCHMARKS.md), so the default stays the plain
+    /// feature, 1. It does nothing with --no-mass.
     #[arg(long, default_value_t = 1.0)]
     pub traj_mass_gain: f32,
     /// Print a JSON summary instead of text.
