@@ -15,9 +15,11 @@ use macs::TRUSTED_MASS_KG;
 use macs::core::action::Action;
 use macs::core::burn::tensor::Device;
 use macs::core::diffusion::Sampler;
-use macs::core::metrics::ObjectMotion;
+use macs::core::glam::DVec3;
 use macs::core::nets::{MotionRequest, TrajGenerator};
 use serde::{Deserialize, Serialize};
+
+use crate::eval_traj::mean_peaks;
 
 /// Masses in the sweep, from the lightest to the heaviest trusted mass.
 pub const SWEEP_MASSES: usize = 12;
@@ -79,20 +81,15 @@ pub fn evaluate(
             })
             .collect();
         let sample = model.sample(&requests, frames, seed, &sampler, &device)?;
-        let (mut speed, mut acceleration) = (0.0, 0.0);
-        let tracks = model.poses(sample)?;
-        for poses in &tracks {
-            let centres: Vec<_> = poses.iter().map(|pose| pose.translation).collect();
-            let motion = ObjectMotion::of_track(&centres, &vec![false; centres.len()], fps)?;
-            speed += motion.peak_speed_m_s;
-            acceleration += motion.peak_held_acceleration_m_s2;
-        }
-        let n = tracks.len().max(1) as f64;
+        let centres: Vec<Vec<DVec3>> = (model.poses(sample)?.iter())
+            .map(|poses| poses.iter().map(|pose| pose.translation).collect())
+            .collect();
+        let peaks = mean_peaks(&centres, fps)?;
         rows.push(SweepRow {
             mass_kg,
-            draws: tracks.len(),
-            peak_speed_m_s: speed / n,
-            peak_acceleration_m_s2: acceleration / n,
+            draws: centres.len(),
+            peak_speed_m_s: peaks.peak_speed_m_s,
+            peak_acceleration_m_s2: peaks.peak_held_acceleration_m_s2,
         });
     }
     Ok(rows)

@@ -136,23 +136,30 @@ pub fn evaluate(
     Ok((rows, pools))
 }
 
-/// Mean per-track peak speed and peak acceleration (over all frames: a generated trajectory
-/// has no flight flags, so ground truth is measured the same way), and the pooled
+/// Mean per-track peak speed and peak acceleration (see [`mean_peaks`]), and the pooled
 /// acceleration magnitudes.
 fn summarise(tracks: &[Vec<DVec3>], fps: f64) -> anyhow::Result<(ObjectMotion, Vec<f64>)> {
-    let (mut speed, mut peak, mut pooled) = (0.0, 0.0, Vec::new());
+    let mut pooled = Vec::new();
+    for track in tracks {
+        pooled.extend(accelerations(track, fps)?);
+    }
+    Ok((mean_peaks(tracks, fps)?, pooled))
+}
+
+/// Mean per-track peak speed and peak acceleration, over all frames: a generated trajectory
+/// has no flight flags, so ground truth is measured the same way.
+pub fn mean_peaks(tracks: &[Vec<DVec3>], fps: f64) -> anyhow::Result<ObjectMotion> {
+    let (mut speed, mut peak) = (0.0, 0.0);
     for track in tracks {
         let motion = ObjectMotion::of_track(track, &vec![false; track.len()], fps)?;
         speed += motion.peak_speed_m_s;
         peak += motion.peak_held_acceleration_m_s2;
-        pooled.extend(accelerations(track, fps)?);
     }
     let n = tracks.len().max(1) as f64;
-    let motion = ObjectMotion {
+    Ok(ObjectMotion {
         peak_speed_m_s: speed / n,
         peak_held_acceleration_m_s2: peak / n,
-    };
-    Ok((motion, pooled))
+    })
 }
 
 /// The acceleration magnitudes of one object track (m/s²).
