@@ -149,6 +149,66 @@ fn the_shipped_hand_and_contact_models_give_keypoints_and_probabilities_for_both
     }
 }
 
+#[test]
+fn the_shipped_diffusion_models_sample_the_same_bits_on_any_number_of_threads() {
+    use macs::core::glam::DVec3;
+    use macs::core::rotation::RigidTransform;
+    // A batch is evaluated in one part per worker thread; at the shipped widths the parts must
+    // still add up to the bits of one call, or a seed would mean different clips on
+    // different machines.
+    let on_threads = |threads: usize, run: &(dyn Fn() -> Vec<u8> + Sync)| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(run)
+    };
+    let device = Device::flex();
+    let requests: Vec<MotionRequest> = [
+        (0.3, Action::Throw),
+        (2.0, Action::Lift),
+        (4.9, Action::Hold),
+    ]
+    .map(|(mass_kg, action)| MotionRequest {
+        mass_kg,
+        action: Some(action),
+    })
+    .to_vec();
+    let two_steps = Sampler::Ddim(DdimOptions {
+        sampling_steps: 2,
+        ..DdimOptions::default()
+    });
+    let trajectories = macs::weights::trajectory_generator(&device).unwrap();
+    let draw_trajectories = || {
+        let sample = trajectories.sample(&requests, 120, 9, &two_steps, &device);
+        sample.unwrap().into_data().into_bytes().to_vec()
+    };
+    let whole = on_threads(1, &draw_trajectories);
+    assert_eq!(on_threads(2, &draw_trajectories), whole);
+    assert_eq!(on_threads(3, &draw_trajectories), whole);
+
+    let hands = macs::weights::hand_generator(&device).unwrap();
+    let tracks: Vec<Vec<RigidTransform>> = (0..3)
+        .map(|k| {
+            let centre = DVec3::new(0.2 * k as f64, 1.1, -0.35);
+            vec![RigidTransform::new(Default::default(), centre); 24]
+        })
+        .collect();
+    let views: Vec<&[RigidTransform]> = tracks.iter().map(Vec::as_slice).collect();
+    let draw_hands = || {
+        let keypoints = hands
+            .sample(&views, &requests, 4, &two_steps, &device)
+            .unwrap();
+        let flat = keypoints.iter().flatten().flatten().flatten();
+        flat.flat_map(|point| point.to_array().map(f64::to_le_bytes))
+            .flatten()
+            .collect()
+    };
+    let whole = on_threads(1, &draw_hands);
+    assert_eq!(on_threads(2, &draw_hands), whole);
+    assert_eq!(on_threads(3, &draw_hands), whole);
+}
+
 /// The shipped files of one network, read from the repository.
 fn shipped(name: &str, file: &str) -> Vec<u8> {
     std::fs::read(

@@ -66,6 +66,9 @@ pub struct MassProbe {
     pub pairs: usize,
     /// The judge picks the motion generated at 5.0 kg over the one at 1.0 kg, %.
     pub ours_percent: f64,
+    /// The same per action, in [`Action::ALL`]'s order: where the judge is fooled.
+    #[serde(default)]
+    pub per_action_percent: Vec<(Action, f64)>,
     /// The same judge on held-out ground truth, 2.0 vs 4.9 kg clips of one subject, action
     /// and take: how good the judge itself is. `None` when the held-out clips have no such
     /// pair.
@@ -423,6 +426,17 @@ fn mass_probe(
         scores.push(floats(seen.log10_mass)?);
     }
     let ours_percent = heavier_choice_percent(&scores[0], &scores[1])?;
+    // The grid is action-major within a mass: `samples` pairs per action.
+    let (light, heavy) = (&scores[0], &scores[1]);
+    let per_action_percent = Action::ALL
+        .into_iter()
+        .zip(
+            light
+                .chunks(settings.samples)
+                .zip(heavy.chunks(settings.samples)),
+        )
+        .map(|(action, (light, heavy))| Ok((action, heavier_choice_percent(light, heavy)?)))
+        .collect::<anyhow::Result<_>>()?;
 
     let find = |clip: &Clip, mass: f64| {
         truth.iter().find(|c| {
@@ -451,6 +465,7 @@ fn mass_probe(
     Ok(MassProbe {
         pairs: scores[0].len(),
         ours_percent,
+        per_action_percent,
         truth_percent,
         truth_pairs,
     })
@@ -568,6 +583,14 @@ pub fn markdown(report: &VarietyReport) -> String {
          **{:.1} %** (paper's participants: 92.8 %).",
         probe.pairs, probe.ours_percent,
     );
+    if !probe.per_action_percent.is_empty() {
+        let shares: Vec<String> = probe
+            .per_action_percent
+            .iter()
+            .map(|(action, percent)| format!("{action} {percent:.0} %"))
+            .collect();
+        let _ = write!(text, " By action: {}.", shares.join(", "));
+    }
     if let Some(truth) = probe.truth_percent {
         let _ = write!(
             text,

@@ -103,8 +103,19 @@ fn a_quick_evaluation_writes_every_table() {
     for row in variety {
         assert!(row["trajectory"]["diversity"]["mean"].as_f64().unwrap() > 0.0);
     }
-    let probe = report["variety"]["probe"]["ours_percent"].as_f64().unwrap();
-    assert!((0.0..=100.0).contains(&probe));
+    let probe = &report["variety"]["probe"];
+    let overall = probe["ours_percent"].as_f64().unwrap();
+    assert!((0.0..=100.0).contains(&overall));
+    // The per-action shares are of equal-sized groups, so they average to the whole.
+    let per_action = probe["per_action_percent"].as_array().unwrap();
+    let actions: Vec<&str> = per_action.iter().map(|a| a[0].as_str().unwrap()).collect();
+    assert_eq!(actions, ["throw", "pass", "lift", "move", "circle", "hold"]);
+    let mean = per_action
+        .iter()
+        .map(|a| a[1].as_f64().unwrap())
+        .sum::<f64>()
+        / 6.0;
+    assert!((mean - overall).abs() < 1e-9, "{mean} vs {overall}");
     for plot in ["accelerations", "contacts", "frames"] {
         let png = std::fs::read(dir.path().join(format!("plots/{plot}.png"))).unwrap();
         assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{plot}");

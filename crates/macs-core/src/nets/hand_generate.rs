@@ -4,6 +4,7 @@
 use burn::tensor::{Device, Tensor};
 use glam::DVec3;
 
+use super::batch_parts::{forward_in_parts, items};
 use super::readback::floats;
 use super::traj_generate::request_conditions;
 use super::weights::{load_weights, parse_config};
@@ -97,8 +98,12 @@ impl HandGenerator {
         let frames = trajectory.dims()[2];
         let condition = request_conditions(requests, device)?; // [batch, 7]
         let network = |x_t: Tensor<3>, t: &[usize]| {
-            let (trajectory, condition) = (trajectory.clone(), condition.clone());
-            self.model.forward(x_t, t, trajectory, condition) // [batch, 126, frames]
+            forward_in_parts(t.len(), |range| {
+                let x_t = items(&x_t, &range);
+                let (trajectory, condition) =
+                    (items(&trajectory, &range), items(&condition, &range));
+                self.model.forward(x_t, &t[range], trajectory, condition) // [part, 126, frames]
+            })
         };
         let mut predictor = self.config.prediction.predictor(&self.schedule, network);
         let shape = [requests.len(), HAND_CHANNELS, frames];
@@ -158,6 +163,7 @@ mod tests {
     use super::*;
     use crate::action::Action;
     use crate::diffusion::{DdimOptions, Prediction};
+    use crate::nets::test_support::on_threads;
     use crate::nets::{HandArchitecture, HandDataStats, TrajDataStats};
 
     fn config(prediction: Prediction) -> HandDiffConfig {
@@ -228,6 +234,36 @@ mod tests {
                 wrist_x(1)
             );
         }
+    }
+
+    #[test]
+    fn a_batch_samples_the_same_bits_on_any_number_of_threads() {
+        let device = Device::flex();
+        let config = config(Prediction::Sample);
+        let generator = HandGenerator::new(config.clone(), config.init(&device)).unwrap();
+        let tracks: Vec<Vec<RigidTransform>> = (0..5).map(|k| track(8, k as f64)).collect();
+        let views: Vec<&[RigidTransform]> = tracks.iter().map(Vec::as_slice).collect();
+        let requests: Vec<MotionRequest> = [0.3, 1.0, 2.0, 4.0, 6.0]
+            .into_iter()
+            .map(|mass_kg| MotionRequest {
+                mass_kg,
+                action: Some(Action::Move),
+            })
+            .collect();
+        let ddim = Sampler::Ddim(DdimOptions {
+            sampling_steps: 3,
+            ..DdimOptions::default()
+        });
+        let draw = |threads| {
+            on_threads(threads, || {
+                generator
+                    .sample(&views, &requests, 7, &ddim, &device)
+                    .unwrap()
+            })
+        };
+        let whole = draw(1);
+        assert_eq!(draw(3), whole);
+        assert_eq!(draw(2), whole);
     }
 
     #[test]

@@ -112,22 +112,33 @@ impl HandLoss {
     ///
     /// [`NetError::TensorData`] when the values cannot be read back.
     pub fn values(&self) -> Result<HandLossValues, NetError> {
-        let [total, simple, rec, vel, acc, blen] = read_values([
-            &self.total,
-            &self.simple,
-            &self.rec,
-            &self.vel,
-            &self.acc,
-            &self.blen,
-        ])?;
-        Ok(HandLossValues {
+        Ok(read_values(self.clone().into_terms().each_ref())?.into())
+    }
+
+    /// The objective and then the parts, in the order of [`HandLossValues`]'s fields.
+    pub(crate) fn into_terms(self) -> [Tensor<1>; 6] {
+        [
+            self.total,
+            self.simple,
+            self.rec,
+            self.vel,
+            self.acc,
+            self.blen,
+        ]
+    }
+}
+
+impl From<[f64; 6]> for HandLossValues {
+    /// The values in the order of the fields.
+    fn from([total, simple, rec, vel, acc, blen]: [f64; 6]) -> Self {
+        Self {
             total,
             simple,
             rec,
             vel,
             acc,
             blen,
-        })
+        }
     }
 }
 

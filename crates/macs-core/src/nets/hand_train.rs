@@ -2,9 +2,11 @@
 //! [`Trainable`] that the training loop repeats it through (data order, logging and
 //! checkpoints are the loop's).
 
-use burn::optim::{GradientsParams, ModuleOptimizer};
+use burn::optim::ModuleOptimizer;
 use burn::tensor::{Device, Tensor};
 
+use super::backward_parts::backward_in_parts;
+use super::batch_parts::items;
 use super::weights::config_json;
 use super::{
     HandBatch, HandDataStats, HandDiff, HandDiffConfig, HandLoss, HandLossValues, HandLossWeights,
@@ -72,10 +74,17 @@ pub fn hand_train_step(
     let shape = batch.x0.dims(); // [batch, 126, frames]
     let t = noise.timesteps(shape[0], schedule.steps());
     let eps = noise.gaussian(shape, device); // [batch, 126, frames]
-    let loss = hand_objective(&model, batch, (schedule, prediction), &t, eps, weights)?;
-    let values = loss.values()?;
-    let grads = GradientsParams::from_grads(loss.total.backward(), &model);
-    Ok((optimizer.step(learning_rate, model, grads), values))
+    let (grads, values) = backward_in_parts(&model, shape[0], |model, range| {
+        let part = HandBatch {
+            x0: items(&batch.x0, &range),
+            trajectory: items(&batch.trajectory, &range),
+            condition: items(&batch.condition, &range),
+        };
+        let (t, eps) = (&t[range.clone()], items(&eps, &range));
+        let loss = hand_objective(model, &part, (schedule, prediction), t, eps, weights)?;
+        Ok(loss.into_terms())
+    })?;
+    Ok((optimizer.step(learning_rate, model, grads), values.into()))
 }
 
 /// Eq. 9 of `model` on `batch` at the steps `t` (one per item) with the noise `eps`

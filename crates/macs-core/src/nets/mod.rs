@@ -19,9 +19,11 @@
 //! config (JSON) and its Burn record; [`load_weights`] checks one against the other.
 
 mod activation;
+mod backward_parts;
 mod baseline;
 mod baseline_generate;
 mod baseline_train;
+mod batch_parts;
 mod contact_data;
 mod contact_loss;
 mod contact_net;
@@ -63,6 +65,7 @@ mod upsample;
 mod vae1d;
 mod weights;
 
+pub use backward_parts::TRAINING_PARTS;
 pub use baseline::{Baseline, BaselineConfig, BaselineKind, BaselineTarget, Discriminator};
 pub use baseline_generate::BaselineGenerator;
 pub use baseline_train::{BaselineTraining, kl_divergence};

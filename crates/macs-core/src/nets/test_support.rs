@@ -133,3 +133,13 @@ pub(crate) fn tiny_baseline(
     .with_discriminator_channels(8)
     .with_reference_steps(50)
 }
+
+/// `run` inside a pool of `threads` workers: the networks split a batch into one part per
+/// worker, so this is how a test sees a batch evaluated in parts.
+pub(crate) fn on_threads<R: Send>(threads: usize, run: impl FnOnce() -> R + Send) -> R {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("a thread pool")
+        .install(run)
+}

@@ -3,6 +3,7 @@
 
 use burn::tensor::{Device, Tensor};
 
+use super::batch_parts::{forward_in_parts, items};
 use super::weights::{load_weights, parse_config};
 use super::{NetError, TRAJ_CHANNELS, TrajDiff, TrajDiffConfig, traj_from_sample};
 use crate::action::Action;
@@ -196,7 +197,10 @@ impl TrajGenerator {
     /// This model's ε̂ under `condition` `[batch, 7]`, whatever it was trained to output.
     fn predictor(&self, condition: Tensor<2>) -> impl FnMut(Tensor<3>, &[usize]) -> Tensor<3> + '_ {
         let network = move |x_t: Tensor<3>, t: &[usize]| {
-            self.model.forward(x_t, t, condition.clone()) // [batch, 21, frames]
+            forward_in_parts(t.len(), |range| {
+                let (x_t, condition) = (items(&x_t, &range), items(&condition, &range));
+                self.model.forward(x_t, &t[range], condition) // [part, 21, frames]
+            })
         };
         self.config.prediction.predictor(&self.schedule, network)
     }
@@ -220,6 +224,7 @@ mod tests {
     use super::*;
     use crate::diffusion::DdimOptions;
     use crate::nets::TrajDataStats;
+    use crate::nets::test_support::on_threads;
 
     #[test]
     fn a_loaded_generator_samples_what_the_original_samples() {
@@ -255,6 +260,39 @@ mod tests {
             original.sample(&[], 10, 3, &ddim, &device),
             Err(NetError::EmptyBatch)
         ));
+    }
+
+    #[test]
+    fn a_batch_samples_the_same_bits_on_any_number_of_threads() {
+        let device = Device::flex();
+        let config = TrajDiffConfig::new(TrajDataStats::IDENTITY)
+            .with_base_channels(8)
+            .with_diffusion_steps(12);
+        let generator = TrajGenerator::new(config.clone(), config.init(&device)).unwrap();
+        let requests: Vec<MotionRequest> = [0.2, 0.9, 2.0, 3.6, 7.5]
+            .into_iter()
+            .zip(Action::ALL.into_iter().cycle())
+            .map(|(mass_kg, action)| MotionRequest {
+                mass_kg,
+                action: Some(action),
+            })
+            .collect();
+        let ddim = Sampler::Ddim(DdimOptions {
+            sampling_steps: 4,
+            ..DdimOptions::default()
+        });
+        let draw = |threads| {
+            on_threads(threads, || {
+                generator
+                    .sample(&requests, 10, 3, &ddim, &device)
+                    .unwrap()
+                    .into_data()
+            })
+        };
+        let whole = draw(1);
+        // Three workers split five items 1 + 2 + 2.
+        assert_eq!(draw(3), whole);
+        assert_eq!(draw(2), whole);
     }
 
     #[test]

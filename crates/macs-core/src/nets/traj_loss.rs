@@ -89,16 +89,27 @@ impl TrajLoss {
     ///
     /// [`NetError::TensorData`] when the values cannot be read back.
     pub fn values(&self) -> Result<TrajLossValues, NetError> {
-        let [total, simple, rec, vel, acc, ref_position, ref_distance] = read_values([
-            &self.total,
-            &self.simple,
-            &self.rec,
-            &self.vel,
-            &self.acc,
-            &self.ref_position,
-            &self.ref_distance,
-        ])?;
-        Ok(TrajLossValues {
+        Ok(read_values(self.clone().into_terms().each_ref())?.into())
+    }
+
+    /// The objective and then the parts, in the order of [`TrajLossValues`]'s fields.
+    pub(crate) fn into_terms(self) -> [Tensor<1>; 7] {
+        [
+            self.total,
+            self.simple,
+            self.rec,
+            self.vel,
+            self.acc,
+            self.ref_position,
+            self.ref_distance,
+        ]
+    }
+}
+
+impl From<[f64; 7]> for TrajLossValues {
+    /// The values in the order of the fields.
+    fn from([total, simple, rec, vel, acc, ref_position, ref_distance]: [f64; 7]) -> Self {
+        Self {
             total,
             simple,
             rec,
@@ -106,7 +117,7 @@ impl TrajLoss {
             acc,
             ref_position,
             ref_distance,
-        })
+        }
     }
 }
 

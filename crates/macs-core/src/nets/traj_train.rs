@@ -2,9 +2,11 @@
 //! [`Trainable`] that the training loop repeats it through (data order, logging and
 //! checkpoints are the loop's).
 
-use burn::optim::{GradientsParams, ModuleOptimizer};
+use burn::optim::ModuleOptimizer;
 use burn::tensor::Device;
 
+use super::backward_parts::backward_in_parts;
+use super::batch_parts::items;
 use super::weights::{check_config, config_json};
 use super::{
     NetError, Trainable, TrajBatch, TrajDataStats, TrajDiff, TrajDiffConfig, TrajLossValues,
@@ -68,20 +70,16 @@ pub fn train_step(
     let t = noise.timesteps(shape[0], schedule.steps());
     let eps = noise.gaussian(shape, device); // [batch, 21, frames]
     let x_t = schedule.noise(batch.x0.clone(), &t, eps.clone())?; // [batch, 21, frames]
-    let output = model.forward(x_t.clone(), &t, batch.condition.clone()); // [batch, 21, frames]
-    let x0_hat = prediction.x0(schedule, x_t, &t, output.clone())?; // [batch, 21, frames]
-    let loss = traj_loss(
-        output,
-        prediction.target(eps, batch.x0.clone()),
-        x0_hat,
-        batch.x0.clone(),
-        &t,
-        schedule.steps(),
-        weights,
-    )?;
-    let values = loss.values()?;
-    let grads = GradientsParams::from_grads(loss.total.backward(), &model);
-    Ok((optimizer.step(learning_rate, model, grads), values))
+    let (grads, values) = backward_in_parts(&model, shape[0], |model, range| {
+        let (x_t, condition) = (items(&x_t, &range), items(&batch.condition, &range));
+        let (x0, eps, t) = (items(&batch.x0, &range), items(&eps, &range), &t[range]);
+        let output = model.forward(x_t.clone(), t, condition); // [part, 21, frames]
+        let x0_hat = prediction.x0(schedule, x_t, t, output.clone())?; // [part, 21, frames]
+        let target = prediction.target(eps, x0.clone());
+        let loss = traj_loss(output, target, x0_hat, x0, t, schedule.steps(), weights)?;
+        Ok(loss.into_terms())
+    })?;
+    Ok((optimizer.step(learning_rate, model, grads), values.into()))
 }
 
 /// TrajDiff's [`Trainable`]: the training clips, the model config (whose statistics come from
