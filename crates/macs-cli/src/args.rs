@@ -173,9 +173,12 @@ pub enum TableArg {
     /// m_col / m_dist / m_touch.
     Cascade,
     /// Table 1, diversity and multimodality (GT, ours, and the VAE / VAE-GAN baselines where
-    /// --weights has them), and the mass probe; needs the recognisers (`macs train
-    /// recognizers`) in --weights.
+    /// --weights has them); needs the recognisers (`macs train recognizers`) in --weights.
     Variety,
+    /// The mass probe, the user study's stand-in: does a recogniser trained on ground truth
+    /// judge the 5 kg motion of a pair heavier than the 1 kg one? TrajDiff and HandDiff only,
+    /// so minutes; needs the recognisers in --weights.
+    Probe,
     /// Table 2, physical plausibility pooled over masses, with the fit without L_touch and
     /// without L_col.
     Plausibility,
@@ -188,11 +191,12 @@ pub enum TableArg {
 
 impl TableArg {
     /// Every table.
-    pub const ALL: [TableArg; 7] = [
+    pub const ALL: [TableArg; 8] = [
         TableArg::Traj,
         TableArg::Sweep,
         TableArg::Cascade,
         TableArg::Variety,
+        TableArg::Probe,
         TableArg::Plausibility,
         TableArg::Hands,
         TableArg::Timing,

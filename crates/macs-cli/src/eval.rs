@@ -4,7 +4,8 @@
 //! - `traj` ([`crate::eval_traj`]): TrajDiff per mass, with and without mass (Table 4);
 //! - `sweep` ([`crate::eval_sweep`]): TrajDiff's response over the whole trusted mass range;
 //! - `cascade` ([`crate::eval_cascade`]): the whole pipeline per mass;
-//! - `variety` ([`crate::eval_variety`]): Table 1 and the mass probe;
+//! - `variety` ([`crate::eval_variety`]): Table 1;
+//! - `probe` ([`crate::eval_probe`]): the mass probe, the user study's stand-in;
 //! - `plausibility` ([`crate::eval_plausibility`]): Table 2 and the fit's ablations;
 //! - `hands` ([`crate::eval_hand_terms`]): Table 3, HandDiff without L_vel or L_acc;
 //! - `timing` ([`crate::eval_timing`]): Table 5, RatioNet against interpolation.
@@ -25,6 +26,7 @@ use crate::eval_hand_terms::{self, HandTerms};
 use crate::eval_motions::{OurMotions, load_pipeline};
 use crate::eval_plausibility::{self, PlausibilityRow};
 use crate::eval_plots;
+use crate::eval_probe::{self, MassProbe};
 use crate::eval_sweep::{self, SweepRow};
 use crate::eval_targets::{self, Target};
 use crate::eval_timing::{self, TimingRow};
@@ -46,6 +48,9 @@ struct Report {
     cascade: Option<Vec<CascadeRow>>,
     cascade_networks: Vec<String>,
     variety: Option<VarietyReport>,
+    /// Read from `variety.probe` in reports from before the probe was its own table.
+    #[serde(default)]
+    probe: Option<MassProbe>,
     plausibility: Option<Vec<PlausibilityRow>>,
     hand_terms: Option<HandTerms>,
     timing: Option<Vec<TimingRow>>,
@@ -58,8 +63,15 @@ struct Report {
 pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     if let Some(path) = &args.from_json {
         let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
-        let mut report: Report = serde_json::from_slice(&bytes)
-            .with_context(|| format!("{} is not a `macs eval --json` report", path.display()))?;
+        let not_a_report = || format!("{} is not a `macs eval --json` report", path.display());
+        let mut json: serde_json::Value =
+            serde_json::from_slice(&bytes).with_context(not_a_report)?;
+        if json["probe"].is_null()
+            && let Some(probe) = json["variety"].get("probe").cloned()
+        {
+            json["probe"] = probe;
+        }
+        let mut report: Report = serde_json::from_value(json).with_context(not_a_report)?;
         report.targets = targets_of(&report);
         return publish(&report, args);
     }
@@ -86,7 +98,7 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         .map(|(mass, _)| mass)
         .collect();
     let wants = |table: TableArg| args.tables.contains(&table);
-    let judges = wants(TableArg::Variety)
+    let judges = (wants(TableArg::Variety) || wants(TableArg::Probe))
         .then(|| Judges::load(weights, &Device::flex()))
         .transpose()?;
 
@@ -159,18 +171,31 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         }
     }
     let variety = timed(
-        "Table 1 and the mass probe",
+        "Table 1",
         ours_for(TableArg::Variety).zip(judges.as_ref()),
         |(ours, judges)| {
             let settings = VarietySettings {
                 weights,
                 judges,
-                samples,
                 seed: args.seed,
-                sampler,
                 options: diversity_options(args.quick),
             };
             eval_variety::evaluate(&truth, ours, &settings)
+        },
+    )?;
+    let probe = timed(
+        "the mass probe",
+        wants(TableArg::Probe).then_some(()).zip(judges.as_ref()),
+        |((), judges)| {
+            let loaded;
+            let pipeline = match ours {
+                Some(ours) => &ours.pipeline,
+                None => {
+                    loaded = load_pipeline(weights, guidance)?.0;
+                    &loaded
+                }
+            };
+            eval_probe::evaluate(judges, pipeline, &truth, (samples, args.seed, sampler))
         },
     )?;
     let plausibility = timed("Table 2", ours_for(TableArg::Plausibility), |ours| {
@@ -194,6 +219,7 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         cascade_networks: ours.map_or_else(Vec::new, |o| o.sources.clone()),
         cascade: cascade.as_ref().map(|c| c.rows.clone()),
         variety,
+        probe,
         plausibility,
         hand_terms,
         timing,
@@ -209,6 +235,7 @@ fn targets_of(report: &Report) -> Vec<Target> {
         trajectories: report.trajectories.as_deref(),
         sweep: report.sweep.as_deref(),
         variety: report.variety.as_ref(),
+        probe: report.probe.as_ref(),
         plausibility: report.plausibility.as_deref(),
         hand_terms: report.hand_terms.as_ref(),
         timing: report.timing.as_deref(),
@@ -282,6 +309,9 @@ fn markdown(report: &Report) -> String {
     }
     if let Some(variety) = &report.variety {
         text.push_str(&eval_variety::markdown(variety));
+    }
+    if let Some(probe) = &report.probe {
+        text.push_str(&eval_probe::markdown(probe));
     }
     if let Some(rows) = &report.plausibility {
         text.push_str(&eval_plausibility::markdown(rows));

@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::eval_hand_terms::{HandTerms, PAPER_TABLE_3};
 use crate::eval_plausibility::{PAPER_TABLE_2, PlausibilityRow};
+use crate::eval_probe::MassProbe;
 use crate::eval_sweep::{self, SweepRow};
 use crate::eval_timing::TimingRow;
 use crate::eval_traj::TrajRow;
@@ -33,6 +34,7 @@ pub struct Tables<'a> {
     pub trajectories: Option<&'a [TrajRow]>,
     pub sweep: Option<&'a [SweepRow]>,
     pub variety: Option<&'a VarietyReport>,
+    pub probe: Option<&'a MassProbe>,
     pub plausibility: Option<&'a [PlausibilityRow]>,
     pub hand_terms: Option<&'a HandTerms>,
     pub timing: Option<&'a [TimingRow]>,
@@ -46,6 +48,14 @@ pub fn check(tables: Tables) -> Vec<Target> {
     }
     if let Some(report) = tables.variety {
         variety(report, &mut targets);
+    }
+    if let Some(probe) = tables.probe {
+        push(
+            &mut targets,
+            "mass probe ≥ 92.8 % (the user study)",
+            format!("{:.1} % of {} pairs", probe.ours_percent, probe.pairs),
+            probe.ours_percent >= 92.8,
+        );
     }
     if let Some(terms) = tables.hand_terms {
         hand_terms(terms, &mut targets);
@@ -138,7 +148,7 @@ fn plausibility(rows: &[PlausibilityRow], targets: &mut Vec<Target>) {
     }
 }
 
-/// Table 1 (within 10 % of ground truth, above both baselines) and the mass probe.
+/// Table 1: within 10 % of ground truth, above both baselines.
 fn variety(report: &VarietyReport, targets: &mut Vec<Target>) {
     let row = |source: &str| report.rows.iter().find(|r| r.source == source);
     if let (Some(truth), Some(ours)) = (row("GT"), row("Ours")) {
@@ -187,13 +197,6 @@ fn variety(report: &VarietyReport, targets: &mut Vec<Target>) {
             }
         }
     }
-    let probe = &report.probe;
-    push(
-        targets,
-        "mass probe ≥ 92.8 % (the user study)",
-        format!("{:.1} % of {} pairs", probe.ours_percent, probe.pairs),
-        probe.ours_percent >= 92.8,
-    );
 }
 
 /// Table 3: HandDiff's acceleration error rises without either temporal term.

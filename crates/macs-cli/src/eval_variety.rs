@@ -1,6 +1,6 @@
-//! `macs eval`'s Table 1 (diversity and multimodality of hand and trajectory synthesis) and the
-//! mass probe that stands in for the user study, all measured with the recognisers that
-//! `macs train recognizers` fits to ground truth.
+//! `macs eval`'s Table 1 (diversity and multimodality of hand and trajectory synthesis),
+//! measured with the recognisers that `macs train recognizers` fits to ground truth (the mass
+//! probe, [`crate::eval_probe`], uses them too).
 //!
 //! Generated motions skip ConNet and the fit: Table 1 is about the generators (TrajDiff and
 //! HandDiff, or a baseline pair in their place), and the keypoints HandDiff outputs are what the
@@ -16,8 +16,7 @@ use macs::core::burn::tensor::{Device, Tensor, TensorData};
 use macs::core::data::Clip;
 use macs::core::diffusion::Sampler;
 use macs::core::metrics::{
-    AccelerationPool, BoneLengths, DiversityOptions, KeypointFrame, Spread, Variety,
-    heavier_choice_percent, variety,
+    AccelerationPool, BoneLengths, DiversityOptions, KeypointFrame, Spread, Variety, variety,
 };
 use macs::core::nets::{
     BaselineGenerator, FrameKeypoints, HandGenerator, KEYPOINT_CHANNELS, MotionRequest,
@@ -30,9 +29,6 @@ use serde::{Deserialize, Serialize};
 use crate::eval_hand_terms::object_relative;
 use crate::eval_motions::OurMotions;
 use crate::network_files::read_network;
-
-/// The two masses of the user study's pairs.
-pub const PROBE_MASSES_KG: [f64; 2] = [1.0, 5.0];
 
 /// One source of motions in Table 1.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -59,29 +55,10 @@ pub struct VarietyRow {
     pub hand_acc_dist_m_s2: Option<f64>,
 }
 
-/// The mass probe's result.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct MassProbe {
-    /// Pairs judged (one per action and seed).
-    pub pairs: usize,
-    /// The judge picks the motion generated at 5.0 kg over the one at 1.0 kg, %.
-    pub ours_percent: f64,
-    /// The same per action, in [`Action::ALL`]'s order: where the judge is fooled.
-    #[serde(default)]
-    pub per_action_percent: Vec<(Action, f64)>,
-    /// The same judge on held-out ground truth, 2.0 vs 4.9 kg clips of one subject, action
-    /// and take: how good the judge itself is. `None` when the held-out clips have no such
-    /// pair.
-    pub truth_percent: Option<f64>,
-    /// Ground-truth pairs judged.
-    pub truth_pairs: usize,
-}
-
-/// Table 1 and the mass probe.
+/// Table 1.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct VarietyReport {
     pub rows: Vec<VarietyRow>,
-    pub probe: MassProbe,
     pub options: DiversityOptions,
 }
 
@@ -141,9 +118,10 @@ impl Generators {
 
 /// The three recognisers.
 pub struct Judges {
-    hands: (RecognizerConfig, Recognizer),
-    trajectory: (RecognizerConfig, Recognizer),
-    motion: (RecognizerConfig, Recognizer),
+    pub hands: (RecognizerConfig, Recognizer),
+    pub trajectory: (RecognizerConfig, Recognizer),
+    /// The whole-motion recogniser: the mass probe's judge.
+    pub motion: (RecognizerConfig, Recognizer),
 }
 
 impl Judges {
@@ -173,7 +151,7 @@ impl Judges {
 }
 
 /// What one recogniser makes of ground-truth clips.
-fn recognise_clips(
+pub fn recognise_clips(
     (config, model): &(RecognizerConfig, Recognizer),
     clips: &[&Clip],
     device: &Device,
@@ -186,7 +164,7 @@ fn recognise_clips(
 }
 
 /// What one recogniser makes of generated motions.
-fn recognise_generated(
+pub fn recognise_generated(
     (config, model): &(RecognizerConfig, Recognizer),
     generated: &Generated,
     radius_m: f64,
@@ -238,14 +216,12 @@ fn label_tensor(requests: &[MotionRequest], device: &Device) -> anyhow::Result<T
 pub struct VarietySettings<'a> {
     pub weights: &'a Path,
     pub judges: &'a Judges,
-    pub samples: usize,
     pub seed: u64,
-    pub sampler: Sampler,
     pub options: DiversityOptions,
 }
 
 /// Table 1 for `ours` and for the baselines of `settings.weights` (drawn for the same masses
-/// and actions), and the mass probe, against the held-out `truth`.
+/// and actions), against the held-out `truth`.
 pub fn evaluate(
     truth: &[Clip],
     ours: &OurMotions,
@@ -316,17 +292,8 @@ pub fn evaluate(
         }
         rows.push(generated_row);
     }
-    let probe = mass_probe(
-        judges,
-        &diffusion_generators(ours, settings.sampler),
-        truth,
-        radius_m,
-        settings,
-        &device,
-    )?;
     Ok(VarietyReport {
         rows,
-        probe,
         options: settings.options,
     })
 }
@@ -371,16 +338,6 @@ fn generated_by(ours: &OurMotions, requests: Vec<MotionRequest>) -> Generated {
     }
 }
 
-/// The networks of `ours`'s pipeline (TrajDiff with its guidance, HandDiff), to draw more.
-fn diffusion_generators(ours: &OurMotions, sampler: Sampler) -> Generators {
-    let pipeline = &ours.pipeline;
-    Generators::Diffusion(
-        Box::new(pipeline.trajectory_generator().clone()),
-        Box::new(pipeline.hand_generator().clone()),
-        sampler,
-    )
-}
-
 /// The baseline pair `<kind>_traj` and `<kind>_hand` from `dir`, if both are there.
 pub fn baseline_generators(
     dir: &Path,
@@ -407,94 +364,6 @@ pub fn baseline_generators(
     })
 }
 
-/// Pairs at 1.0 and 5.0 kg with the same seed per action and sample; the whole-motion judge's
-/// mass estimate decides.
-fn mass_probe(
-    judges: &Judges,
-    ours: &Generators,
-    truth: &[Clip],
-    radius_m: f64,
-    settings: &VarietySettings,
-    device: &Device,
-) -> anyhow::Result<MassProbe> {
-    let frames = truth.first().map_or(120, Clip::frames);
-    let mut scores = Vec::new();
-    for mass_kg in PROBE_MASSES_KG {
-        let requests = condition_grid(&[mass_kg], settings.samples);
-        let generated = ours.generate(&requests, frames, settings.seed ^ 0x9b0b, device)?;
-        let seen = recognise_generated(&judges.motion, &generated, radius_m, device)?;
-        scores.push(floats(seen.log10_mass)?);
-    }
-    let ours_percent = heavier_choice_percent(&scores[0], &scores[1])?;
-    // The grid is action-major within a mass: `samples` pairs per action.
-    let (light, heavy) = (&scores[0], &scores[1]);
-    let per_action_percent = Action::ALL
-        .into_iter()
-        .zip(
-            light
-                .chunks(settings.samples)
-                .zip(heavy.chunks(settings.samples)),
-        )
-        .map(|(action, (light, heavy))| Ok((action, heavier_choice_percent(light, heavy)?)))
-        .collect::<anyhow::Result<_>>()?;
-
-    let find = |clip: &Clip, mass: f64| {
-        truth.iter().find(|c| {
-            c.mass_kg() == mass
-                && c.action() == clip.action()
-                && c.info().subject == clip.info().subject
-                && c.info().take == clip.info().take
-        })
-    };
-    let pairs: Vec<(&Clip, &Clip)> = truth
-        .iter()
-        .filter(|c| c.mass_kg() == 2.0)
-        .filter_map(|light| find(light, 4.9).map(|heavy| (light, heavy)))
-        .collect();
-    let (truth_percent, truth_pairs) = if pairs.is_empty() {
-        (None, 0)
-    } else {
-        let judge = |clips: Vec<&Clip>| -> anyhow::Result<Vec<f64>> {
-            let (seen, _) = recognise_clips(&judges.motion, &clips, device)?;
-            floats(seen.log10_mass)
-        };
-        let light = judge(pairs.iter().map(|p| p.0).collect())?;
-        let heavy = judge(pairs.iter().map(|p| p.1).collect())?;
-        (Some(heavier_choice_percent(&light, &heavy)?), pairs.len())
-    };
-    Ok(MassProbe {
-        pairs: scores[0].len(),
-        ours_percent,
-        per_action_percent,
-        truth_percent,
-        truth_pairs,
-    })
-}
-
-/// `samples` requests for every mass of `masses` and every action, mass-major.
-fn condition_grid(masses: &[f64], samples: usize) -> Vec<MotionRequest> {
-    masses
-        .iter()
-        .flat_map(|&mass_kg| {
-            Action::ALL.into_iter().flat_map(move |action| {
-                let request = MotionRequest {
-                    mass_kg,
-                    action: Some(action),
-                };
-                std::iter::repeat_n(request, samples)
-            })
-        })
-        .collect()
-}
-
-fn floats(tensor: Tensor<1>) -> anyhow::Result<Vec<f64>> {
-    let values = tensor
-        .into_data()
-        .try_to_vec::<f32>()
-        .map_err(|e| anyhow::anyhow!("reading scores: {e:?}"))?;
-    Ok(values.into_iter().map(f64::from).collect())
-}
-
 /// The paper's Table 1, for the column beside ours: (diversity, multimodality) of hands, then
 /// of trajectories.
 const PAPER_TABLE_1: [(&str, [(f64, f64); 2]); 4] = [
@@ -504,7 +373,7 @@ const PAPER_TABLE_1: [(&str, [(f64, f64); 2]); 4] = [
     ("VAE-GAN", [(7.821, 5.887), (8.428, 6.285)]),
 ];
 
-/// Table 1 and the mass probe in Markdown.
+/// Table 1 in Markdown.
 pub fn markdown(report: &VarietyReport) -> String {
     let o = &report.options;
     let mut text = String::from("\n## Table 1: diversity and multimodality\n\n");
@@ -572,31 +441,6 @@ pub fn markdown(report: &VarietyReport) -> String {
                 p(1, 1)
             ),
             r.trajectory_action_accuracy_percent,
-        );
-    }
-    let probe = &report.probe;
-    let _ = write!(
-        text,
-        "\n## Mass probe (stands in for the user study)\n\n\
-         A whole-motion recogniser trained on ground truth estimates each motion's mass; of {} pairs \
-         generated at 1.0 and 5.0 kg with the same seed, it names the 5.0 kg motion heavier in \
-         **{:.1} %** (paper's participants: 92.8 %).",
-        probe.pairs, probe.ours_percent,
-    );
-    if !probe.per_action_percent.is_empty() {
-        let shares: Vec<String> = probe
-            .per_action_percent
-            .iter()
-            .map(|(action, percent)| format!("{action} {percent:.0} %"))
-            .collect();
-        let _ = write!(text, " By action: {}.", shares.join(", "));
-    }
-    if let Some(truth) = probe.truth_percent {
-        let _ = write!(
-            text,
-            " On {} held-out ground-truth pairs (2.0 vs 4.9 kg, same subject, action and take) \
-             the same judge is right in {truth:.1} %.",
-            probe.truth_pairs
         );
     }
     text.push('\n');

@@ -9,6 +9,7 @@ mod eval_hand_terms;
 mod eval_motions;
 mod eval_plausibility;
 mod eval_plots;
+mod eval_probe;
 mod eval_sweep;
 mod eval_targets;
 mod eval_timing;

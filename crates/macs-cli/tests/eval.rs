@@ -103,7 +103,7 @@ fn a_quick_evaluation_writes_every_table() {
     for row in variety {
         assert!(row["trajectory"]["diversity"]["mean"].as_f64().unwrap() > 0.0);
     }
-    let probe = &report["variety"]["probe"];
+    let probe = &report["probe"];
     let overall = probe["ours_percent"].as_f64().unwrap();
     assert!((0.0..=100.0).contains(&overall));
     // The per-action shares are of equal-sized groups, so they average to the whole.
@@ -116,6 +116,22 @@ fn a_quick_evaluation_writes_every_table() {
         .sum::<f64>()
         / 6.0;
     assert!((mean - overall).abs() < 1e-9, "{mean} vs {overall}");
+    // The probe alone needs neither the cascade nor the other tables, and draws the same pairs.
+    let alone = run(
+        "eval --data data --weights weights --quick --sampler fast --tables probe --json probe.json",
+    );
+    assert!(
+        alone.contains("Mass probe") && !alone.contains("Table 1"),
+        "{alone}"
+    );
+    let alone: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("probe.json")).unwrap()).unwrap();
+    assert_eq!(alone["probe"], *probe);
+    // A report from before the probe was its own table kept it under Table 1's key.
+    let mut old = report.clone();
+    old["variety"]["probe"] = old["probe"].take();
+    std::fs::write(dir.path().join("old.json"), old.to_string()).unwrap();
+    assert_eq!(run("eval --from-json old.json"), markdown);
     for plot in ["accelerations", "contacts", "frames"] {
         let png = std::fs::read(dir.path().join(format!("plots/{plot}.png"))).unwrap();
         assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{plot}");
