@@ -132,15 +132,13 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         .collect::<anyhow::Result<Vec<_>>>()?;
         eval_traj::evaluate((&truth, &training), &masses, ours, (args.seed, sampler))
     })?;
-    let sweep = timed("mass sweep", wants(TableArg::Sweep).then_some(()), |()| {
-        let loaded;
-        let pipeline = match ours {
-            Some(ours) => &ours.pipeline,
-            None => {
-                loaded = load_pipeline(weights, guidance)?.0;
-                &loaded
-            }
-        };
+    // The sweep and the probe need only the networks: loaded once, unless the synthesis has them.
+    let loaded = (ours.is_none() && (wants(TableArg::Sweep) || wants(TableArg::Probe)))
+        .then(|| load_pipeline(weights, guidance).map(|(pipeline, _)| pipeline))
+        .transpose()?;
+    let pipeline = ours.map(|ours| &ours.pipeline).or(loaded.as_ref());
+    let sweep_pipeline = pipeline.filter(|_| wants(TableArg::Sweep));
+    let sweep = timed("mass sweep", sweep_pipeline, |pipeline| {
         let clip_shape = (
             truth.first().map_or(120, Clip::frames),
             truth.first().map_or(30.0, Clip::fps),
@@ -185,16 +183,10 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     )?;
     let probe = timed(
         "the mass probe",
-        wants(TableArg::Probe).then_some(()).zip(judges.as_ref()),
-        |((), judges)| {
-            let loaded;
-            let pipeline = match ours {
-                Some(ours) => &ours.pipeline,
-                None => {
-                    loaded = load_pipeline(weights, guidance)?.0;
-                    &loaded
-                }
-            };
+        pipeline
+            .filter(|_| wants(TableArg::Probe))
+            .zip(judges.as_ref()),
+        |(pipeline, judges)| {
             eval_probe::evaluate(judges, pipeline, &truth, (samples, args.seed, sampler))
         },
     )?;
