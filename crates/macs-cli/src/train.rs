@@ -74,11 +74,17 @@ impl Network {
     /// the two cores of the reference machine (BENCHMARKS.md has the measured step times).
     fn defaults(self) -> Defaults {
         match self {
-            // A baseline gets the training of the diffusion model it stands in for.
-            Network::Baseline(_, Trajectory) => Network::Traj.defaults(),
-            Network::Baseline(_, Hands) => Network::Hand.defaults(),
-            Network::Traj => Defaults {
+            // A trajectory baseline keeps the 4000 steps TrajDiff had when the shipped ones
+            // were trained: at those the pair already took 3.6 hours here (assets/weights/).
+            Network::Baseline(_, Trajectory) => Defaults {
                 steps: 4000,
+                ..Network::Traj.defaults()
+            },
+            Network::Baseline(_, Hands) => Network::Hand.defaults(),
+            // The shipped TrajDiff's steps: at 4000 its loss was still falling and the light
+            // masses' peak accelerations came out a third short (BENCHMARKS.md).
+            Network::Traj => Defaults {
+                steps: 12_000,
                 batch_size: 32,
                 learning_rate: 5e-4,
             },
