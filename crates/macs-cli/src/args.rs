@@ -282,13 +282,13 @@ pub struct TrainArgs {
     /// the light end, BENCHMARKS.md), or an offset alone (v3 and before).
     #[arg(long, value_enum, default_value_t = ConditioningArg::ScaleShift)]
     pub traj_conditioning: ConditioningArg,
-    /// The factor on TrajDiff's log₁₀-mass feature before its condition layer. 4 lets a run
-    /// of this length tell the heavy training masses apart (they lie within 0.39 of each
-    /// other in log mass); the shipped TrajDiff uses it, but only with the capture's gap
-    /// masses (`macs capture --training-only-masses`): on the five paper masses alone it bends
-    /// the response between and beyond them (BENCHMARKS.md), so the default stays the plain
-    /// feature, 1. It does nothing with --no-mass.
-    #[arg(long, default_value_t = 1.0)]
+    /// The factor on TrajDiff's log₁₀-mass feature before its condition layer. 4 (the
+    /// default, the shipped TrajDiff's) lets a run of this length tell the heavy training
+    /// masses apart (they lie within 0.39 of each other in log mass). It needs the default
+    /// capture's gap masses (`macs capture --training-only-masses`): on the five paper masses
+    /// alone it bends the response between and beyond them (BENCHMARKS.md), so train on such
+    /// a capture with 1, the plain feature. It does nothing with --no-mass.
+    #[arg(long, default_value_t = 4.0)]
     pub traj_mass_gain: f32,
     /// Print a JSON summary instead of text.
     #[arg(long)]
@@ -408,11 +408,15 @@ pub struct CaptureArgs {
     /// With --stats: only these subjects' clips.
     #[arg(long, value_delimiter = ',')]
     pub subjects: Option<Vec<u32>>,
-    /// Sphere masses in kg, comma-separated (default the paper's 0.175,2,3.6,3.9,4.9).
+    /// Sphere masses in kg, comma-separated (default the paper's 0.175,2,3.6,3.9,4.9). Giving
+    /// them also drops the default training-only masses: `--masses 0.175,2,3.6,3.9,4.9` is
+    /// the paper's protocol alone (3000 clips).
     #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     pub masses: Option<Vec<f64>>,
     /// Further masses in kg, comma-separated, captured for training alone (the training takes
-    /// of the training subjects), so that the held-out split stays that of --masses.
+    /// of the training subjects), so that the held-out split stays that of --masses. Default
+    /// with the default --masses: 0.05,0.5,1,1.4,2.8,5.5, the gaps in log mass between and
+    /// beyond the paper's five, which the shipped networks were trained with (5592 clips).
     #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     pub training_only_masses: Option<Vec<f64>>,
     /// Actions, comma-separated (default all six).

@@ -34,6 +34,8 @@ fn config_of(args: &CaptureArgs) -> anyhow::Result<CaptureConfig> {
     }
     if let Some(masses) = &args.masses {
         config.masses_kg = masses.clone();
+        // The default gap masses belong to the default protocol; another one names its own.
+        config.training_only_masses_kg = Vec::new();
     }
     if let Some(masses) = &args.training_only_masses {
         config.training_only_masses_kg = masses.clone();
@@ -179,4 +181,41 @@ fn markdown_table(masses: &[MassStats]) -> String {
     }
     out += " |\n";
     out
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use clap::Parser;
+    use macs::fit::capture::{GAP_MASSES_KG, TRAINING_MASSES_KG};
+
+    use super::*;
+    use crate::args::{Args, Command};
+
+    fn config(flags: &str) -> CaptureConfig {
+        let line = format!("macs capture --out data {flags}");
+        let Command::Capture(args) = Args::try_parse_from(line.split_whitespace())
+            .unwrap()
+            .command
+        else {
+            unreachable!("parsed a capture command")
+        };
+        config_of(&args).unwrap()
+    }
+
+    #[test]
+    fn the_default_protocol_adds_the_gap_masses_and_a_chosen_one_does_not() {
+        let default = config("");
+        assert_eq!(default.masses_kg, TRAINING_MASSES_KG);
+        assert_eq!(default.training_only_masses_kg, GAP_MASSES_KG);
+        // The paper's five and the six gaps: 3000 + 6 × 432 clips.
+        assert_eq!(default.jobs().len(), 3000 + 6 * 432);
+
+        let paper = config("--masses 0.175,2,3.6,3.9,4.9");
+        assert!(paper.training_only_masses_kg.is_empty());
+        assert_eq!(paper.jobs().len(), 3000);
+
+        let chosen = config("--masses 2 --training-only-masses 1");
+        assert_eq!(chosen.training_only_masses_kg, [1.0]);
+    }
 }

@@ -20,7 +20,9 @@ pub mod trajectory;
 pub use choreography::{Choreography, Flight, TakeStyle, choreograph};
 pub use grasp::{GraspRequest, HandGrasp, plan_grasp, support_from_load};
 pub use macs_core::seed::derive_seed;
-pub use protocol::{CaptureConfig, DatasetError, TRAINING_MASSES_KG, capture_dataset};
+pub use protocol::{
+    CaptureConfig, DatasetError, GAP_MASSES_KG, TRAINING_MASSES_KG, capture_dataset,
+};
 pub use record::to_clip;
 pub use subject::Subject;
 pub use take::{

@@ -18,6 +18,12 @@ use super::take::{CaptureError, ClipSettings, TakeSpec, capture_take, take_seed}
 /// The paper's five sphere masses, kg.
 pub const TRAINING_MASSES_KG: [f64; 5] = [0.175, 2.0, 3.6, 3.9, 4.9];
 
+/// The default capture's masses for training alone, kg: below, between and just above the
+/// paper's five, about evenly in log mass up to what the subjects can lift. Without them the
+/// shipped TrajDiff cannot tell 2 kg from the heavy three and HandDiff's heavy passes fool the
+/// mass probe (BENCHMARKS.md).
+pub const GAP_MASSES_KG: [f64; 6] = [0.05, 0.5, 1.0, 1.4, 2.8, 5.5];
+
 /// What to capture.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CaptureConfig {
@@ -50,7 +56,7 @@ impl Default for CaptureConfig {
             seed: 2026,
             subjects: (0..5).collect(),
             masses_kg: TRAINING_MASSES_KG.to_vec(),
-            training_only_masses_kg: Vec::new(),
+            training_only_masses_kg: GAP_MASSES_KG.to_vec(),
             actions: Action::ALL.to_vec(),
             takes: 20,
             clip: ClipSettings::default(),
@@ -310,6 +316,7 @@ mod tests {
     fn training_only_masses_add_training_takes_and_change_no_other() {
         let paper = CaptureConfig {
             takes: 4,
+            training_only_masses_kg: Vec::new(),
             ..CaptureConfig::default()
         };
         let gaps = CaptureConfig {
