@@ -70,8 +70,8 @@ impl Network {
         matches!(self, Network::Traj | Network::Hand | Network::Baseline(..))
     }
 
-    /// The defaults of the network's run, sized so that all four train in about two hours on
-    /// the two cores of the reference machine (BENCHMARKS.md has the measured step times).
+    /// The defaults of the network's run, sized so that all four train within two hours on
+    /// the two cores of the reference machine (46 min measured; BENCHMARKS.md).
     fn defaults(self) -> Defaults {
         match self {
             // A trajectory baseline keeps the 4000 steps TrajDiff had when the shipped ones

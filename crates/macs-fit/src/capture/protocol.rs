@@ -19,9 +19,10 @@ use super::take::{CaptureError, ClipSettings, TakeSpec, capture_take, take_seed}
 pub const TRAINING_MASSES_KG: [f64; 5] = [0.175, 2.0, 3.6, 3.9, 4.9];
 
 /// The default capture's masses for training alone, kg: below, between and just above the
-/// paper's five, about evenly in log mass up to what the subjects can lift. Without them the
-/// shipped TrajDiff cannot tell 2 kg from the heavy three and HandDiff's heavy passes fool the
-/// mass probe (BENCHMARKS.md).
+/// paper's five, about evenly in log mass up to what the subjects can lift. Without them, a
+/// TrajDiff that reads mass sharply enough to tell 2 kg from the heavy three bends its
+/// response between and beyond the five, and HandDiff's heavy passes fool the mass probe
+/// (BENCHMARKS.md).
 pub const GAP_MASSES_KG: [f64; 6] = [0.05, 0.5, 1.0, 1.4, 2.8, 5.5];
 
 /// What to capture.
