@@ -111,6 +111,21 @@ pub fn request_grid(
         .collect()
 }
 
+/// `samples` conditions at `mass_kg` for every action, action by action: a batch for the
+/// networks alone, whose noise the batch draws from one seed.
+pub fn conditions_per_action(mass_kg: f64, samples: usize) -> Vec<MotionRequest> {
+    Action::ALL
+        .into_iter()
+        .flat_map(|action| {
+            let request = MotionRequest {
+                mass_kg,
+                action: Some(action),
+            };
+            std::iter::repeat_n(request, samples)
+        })
+        .collect()
+}
+
 /// The pipeline with each network from `dir/<name>/` where it has `weights.bpk`, else the
 /// shipped one, TrajDiff guided by `traj_no_mass` at `guidance` (the shipped setting when
 /// `None`); also says which came from where.

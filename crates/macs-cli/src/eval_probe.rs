@@ -14,9 +14,9 @@ use macs::core::burn::tensor::{Device, Tensor};
 use macs::core::data::Clip;
 use macs::core::diffusion::Sampler;
 use macs::core::metrics::heavier_choice_percent;
-use macs::core::nets::MotionRequest;
 use serde::{Deserialize, Serialize};
 
+use crate::eval_motions::conditions_per_action;
 use crate::eval_variety::{Generators, Judges, recognise_clips, recognise_generated};
 
 /// The two masses of the user study's pairs.
@@ -59,14 +59,14 @@ pub fn evaluate(
     let radius_m = truth.first().map_or(0.1, Clip::object_radius_m);
     let mut scores = Vec::new();
     for mass_kg in PROBE_MASSES_KG {
-        let requests = pairs_of(mass_kg, samples);
+        let requests = conditions_per_action(mass_kg, samples);
         let generated = generators.generate(&requests, frames, seed ^ 0x9b0b, &device)?;
         let seen = recognise_generated(&judges.motion, &generated, radius_m, &device)?;
         scores.push(floats(seen.log10_mass)?);
     }
     let (light, heavy) = (&scores[0], &scores[1]);
     let ours_percent = heavier_choice_percent(light, heavy)?;
-    // `samples` pairs per action, in the order of `pairs_of`.
+    // `samples` pairs per action, in the order of `conditions_per_action`.
     let per_action_percent = Action::ALL
         .into_iter()
         .zip(light.chunks(samples).zip(heavy.chunks(samples)))
@@ -112,20 +112,6 @@ fn judge_truth(
     let light = judge(pairs.iter().map(|p| p.0).collect())?;
     let heavy = judge(pairs.iter().map(|p| p.1).collect())?;
     Ok((Some(heavier_choice_percent(&light, &heavy)?), pairs.len()))
-}
-
-/// `samples` requests at `mass_kg` for every action, action by action.
-fn pairs_of(mass_kg: f64, samples: usize) -> Vec<MotionRequest> {
-    Action::ALL
-        .into_iter()
-        .flat_map(|action| {
-            let request = MotionRequest {
-                mass_kg,
-                action: Some(action),
-            };
-            std::iter::repeat_n(request, samples)
-        })
-        .collect()
 }
 
 fn floats(tensor: Tensor<1>) -> anyhow::Result<Vec<f64>> {

@@ -12,13 +12,13 @@
 use std::fmt::Write as _;
 
 use macs::TRUSTED_MASS_KG;
-use macs::core::action::Action;
 use macs::core::burn::tensor::Device;
 use macs::core::diffusion::Sampler;
 use macs::core::glam::DVec3;
-use macs::core::nets::{MotionRequest, TrajGenerator};
+use macs::core::nets::TrajGenerator;
 use serde::{Deserialize, Serialize};
 
+use crate::eval_motions::conditions_per_action;
 use crate::eval_traj::mean_peaks;
 
 /// Masses in the sweep, from the lightest to the heaviest trusted mass.
@@ -68,18 +68,7 @@ pub fn evaluate(
     let draws = draws_per_action.clamp(1, MAX_DRAWS_PER_ACTION);
     let mut rows = Vec::new();
     for mass_kg in sweep_masses() {
-        let requests: Vec<MotionRequest> = Action::ALL
-            .into_iter()
-            .flat_map(|action| {
-                std::iter::repeat_n(
-                    MotionRequest {
-                        mass_kg,
-                        action: Some(action),
-                    },
-                    draws,
-                )
-            })
-            .collect();
+        let requests = conditions_per_action(mass_kg, draws);
         let sample = model.sample(&requests, frames, seed, &sampler, &device)?;
         let centres: Vec<Vec<DVec3>> = (model.poses(sample)?.iter())
             .map(|poses| poses.iter().map(|pose| pose.translation).collect())
