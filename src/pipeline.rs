@@ -92,12 +92,13 @@ impl Pipeline {
             contacts,
             timing,
             hand_models: HandModel::procedural_pair()?,
-            fit: FitConfig::default(),
+            fit: FitConfig::non_penetrating(),
         })
     }
 
-    /// This pipeline with `fit` in place of the default fit settings ([`FitConfig::default`],
-    /// the paper's weights): for ablations such as a fit without L_touch or L_col. The
+    /// This pipeline with `fit` in place of the default fit settings
+    /// ([`FitConfig::non_penetrating`]): for ablations such as a fit without L_touch or L_col,
+    /// or the paper's weights as they are ([`FitConfig::default`]). The
     /// smoothing for objects other than the training sphere is still applied per request.
     #[must_use]
     pub fn with_fit(self, fit: FitConfig) -> Self {

@@ -7,7 +7,7 @@ use std::sync::{Mutex, OnceLock};
 
 use macs::core::action::Action;
 use macs::core::glam::DVec3;
-use macs::core::metrics::counts_for_touch;
+use macs::core::metrics::{PlausibilityTally, counts_for_touch};
 use macs::{Motion, Pipeline, PipelineError, Request, Stage};
 
 fn pipeline() -> &'static Pipeline {
@@ -110,6 +110,7 @@ fn every_action_at_a_light_and_a_heavy_mass_is_finite_in_contact_and_mass_ordere
         .map(Result::unwrap)
         .collect();
     let mut peak = [0.0; 2];
+    let mut plausibility = PlausibilityTally::new();
     for (request, motion) in requests.iter().zip(&motions) {
         let label = format!("{} kg {}", request.mass_kg, request.action);
         assert_eq!(motion.frame_count(), 120, "{label}");
@@ -123,6 +124,7 @@ fn every_action_at_a_light_and_a_heavy_mass_is_finite_in_contact_and_mass_ordere
             });
         assert!(finite, "{label}");
         let contacts = motion.measured_contacts().unwrap();
+        plausibility.add_clip(&contacts, counts_for_touch(request.action));
         if counts_for_touch(request.action) {
             let touching = contacts.iter().filter(|c| c.touches()).count();
             let share = touching as f64 / contacts.len() as f64;
@@ -134,6 +136,13 @@ fn every_action_at_a_light_and_a_heavy_mass_is_finite_in_contact_and_mass_ordere
         peak[usize::from(request.mass_kg > 1.0)] +=
             motion.object_motion().unwrap().peak_held_acceleration_m_s2;
     }
+    // The paper's Table 2 row for its own model: no frame deeper than 5 mm in 97.84 % of
+    // them, a mean deepest penetration of 0.041 mm (ours rests the hands on the object).
+    let plausibility = plausibility.report().unwrap();
+    assert!(
+        plausibility.m_col_percent >= 97.84 && plausibility.m_dist_mm <= 0.041,
+        "{plausibility:?}"
+    );
     assert!(
         peak[1] < peak[0],
         "mean peak object acceleration: 0.2 kg {:.1}, 5 kg {:.1} m/s² (summed over actions)",

@@ -23,8 +23,6 @@ pub struct OurMotions {
     pub sources: Vec<String>,
     /// Mass-major, then action, then seed: the order of [`request_grid`].
     pub motions: Vec<Motion>,
-    /// Seeds per mass and action.
-    samples: usize,
 }
 
 impl OurMotions {
@@ -56,7 +54,6 @@ impl OurMotions {
             pipeline,
             sources,
             motions,
-            samples: settings.0,
         })
     }
 
@@ -65,17 +62,6 @@ impl OurMotions {
         self.motions
             .iter()
             .filter(move |m| m.request.mass_kg == mass_kg)
-    }
-
-    /// The motions of the first `samples` seeds of each mass and action (all of them when
-    /// there are no more), for a measure too costly to take of every motion.
-    pub fn first_samples(&self, samples: usize) -> Vec<&Motion> {
-        self.motions
-            .iter()
-            .enumerate()
-            .filter(|(i, _)| i % self.samples.max(1) < samples)
-            .map(|(_, m)| m)
-            .collect()
     }
 
     /// Each motion's mass and action, as the networks were conditioned.

@@ -39,39 +39,27 @@ pub const PAPER_TABLE_2: [(&str, f64, f64, f64); 5] = [
     ("VAE-GAN", 96.03, 0.058, 2.03),
 ];
 
-/// How many samples per mass and action the pushed-out row refits at most. Its fit costs about
-/// 30 times the paper's per clip (docs/fitting.md): over the full run's 510 clips that row alone
-/// took 28 of a 70-minute evaluation; 120 clips (28 800 hand-frames) measure it as well.
-const PUSHED_OUT_SAMPLES: usize = 4;
-
-/// The fits of Table 2, each with the samples per mass and action it refits at most: ours (the
-/// paper's), then pushed out of the object to within 0.05 mm (`FitConfig::pushed_out`), then
+/// The fits of Table 2: the pipeline's own (`ours`), the paper's weights as they are (which
+/// leave the hands millimetres inside the object, `FitConfig::non_penetrating` says why), then
 /// ours with one term switched off.
-fn fits() -> [(&'static str, FitConfig, usize); 4] {
-    let full = FitConfig::default();
-    let without = |weights: FitWeights| FitConfig { weights, ..full };
+fn fits(ours: FitConfig) -> [(&'static str, FitConfig); 4] {
+    let without = |weights: FitWeights| FitConfig { weights, ..ours };
     [
-        ("Ours", full, usize::MAX),
-        (
-            "Ours, pushed out",
-            FitConfig::pushed_out(),
-            PUSHED_OUT_SAMPLES,
-        ),
+        ("Ours", ours),
+        ("Ours, the paper's fit weights", FitConfig::default()),
         (
             "Ours w/o L_touch",
             without(FitWeights {
                 touch: 0.0,
-                ..full.weights
+                ..ours.weights
             }),
-            usize::MAX,
         ),
         (
             "Ours w/o L_col",
             without(FitWeights {
                 collision: 0.0,
-                ..full.weights
+                ..ours.weights
             }),
-            usize::MAX,
         ),
     ]
 }
@@ -85,16 +73,15 @@ pub fn evaluate(
 ) -> anyhow::Result<Vec<PlausibilityRow>> {
     let pipeline = &ours.pipeline;
     let mut rows = Vec::new();
-    for (method, fit, samples) in fits() {
-        let motions = ours.first_samples(samples);
+    for (method, fit) in fits(*pipeline.fit_config()) {
         let measured = if fit == *pipeline.fit_config() {
-            motions.into_par_iter().map(measure).collect()
+            ours.motions.par_iter().map(measure).collect()
         } else {
             // The same network samples, fitted again; each refit motion is measured and
             // dropped at once, as 500 of them with their meshes take gigabytes.
             let refit = pipeline.clone().with_fit(fit);
-            motions
-                .into_par_iter()
+            ours.motions
+                .par_iter()
                 .map(|m| {
                     measure(&refit.complete(
                         &m.request,
@@ -166,11 +153,10 @@ pub fn markdown(rows: &[PlausibilityRow]) -> String {
         text,
         "Whole cascade, pooled over every training mass and action; m_touch leaves out throws. \
          The paper's value follows each of ours in brackets. Our m_dist is the mean of each \
-         frame's deepest penetration (see `macs_core::metrics::plausibility`). The second \
-         row pushes each hand out of the object to within 0.05 mm after the paper's fit \
-         (`FitConfig::pushed_out`, off by default because it makes the fit many times \
-         slower), on at most the first {PUSHED_OUT_SAMPLES} samples of each mass and action \
-         for the same reason.\n\n\
+         frame's deepest penetration (see `macs_core::metrics::plausibility`). Ours is the \
+         pipeline's fit, whose L_col is stiffer than the paper's and aims 2 mm outside the \
+         surface (`FitConfig::non_penetrating`); the second row fits the same keypoints with \
+         the paper's weights as they are, and the ablations switch one term of ours off.\n\n\
          | method | clips | m_col % ↑ | m_dist mm ↓ | m_touch % ↓ |\n|---|---|---|---|---|\n",
     );
     for row in rows {

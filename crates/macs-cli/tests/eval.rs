@@ -79,7 +79,7 @@ fn a_quick_evaluation_writes_every_table() {
         methods,
         [
             "Ours",
-            "Ours, pushed out",
+            "Ours, the paper's fit weights",
             "Ours w/o L_touch",
             "Ours w/o L_col",
             "VAE",
@@ -91,9 +91,10 @@ fn a_quick_evaluation_writes_every_table() {
         assert!((0.0..=100.0).contains(&m_col), "{row}");
         assert!(row["plausibility"]["m_dist_mm"].as_f64().unwrap() >= 0.0);
     }
-    // Pushing the hands out after the paper's fit leaves them shallower.
+    // The pipeline's stiffer L_col, aimed past the surface, leaves the hands shallower than
+    // the paper's weights do on the same keypoints.
     let m_dist = |row: usize| rows[row]["plausibility"]["m_dist_mm"].as_f64().unwrap();
-    assert!(m_dist(1) < m_dist(0), "{} vs {}", m_dist(1), m_dist(0));
+    assert!(m_dist(0) < m_dist(1), "{} vs {}", m_dist(0), m_dist(1));
     let variety = report["variety"]["rows"].as_array().unwrap();
     let sources: Vec<&str> = variety
         .iter()

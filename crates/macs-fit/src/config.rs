@@ -62,9 +62,9 @@ pub struct FitConfig {
     pub smoothing_sigma_frames: Option<f64>,
     /// Deepest penetration (mm) a hand may keep after the fit of Eq. 15. A squared penalty
     /// leaves a vertex where the keypoints' pull balances it, often millimetres deep; a hand
-    /// deeper than this is solved again from its solution with λ_col ten times larger and the
-    /// collision margin [`PUSH_OUT_MARGIN_MM`], up to three times, and the shallower result
-    /// kept. `None` (the default): the paper's fit alone. Off by default because it costs: on
+    /// deeper than this is solved again from its solution with λ_col ten times larger and a
+    /// collision margin of at least [`PUSH_OUT_MARGIN_MM`], up to three times, and the
+    /// shallower result kept. `None` (the default): the paper's fit alone. Off by default because it costs: on
     /// generated keypoints most frames penetrate a little, and each round is another full
     /// solve (docs/fitting.md has the figures).
     pub penetration_tolerance_mm: Option<f64>,
@@ -101,6 +101,32 @@ impl Default for FitConfig {
 }
 
 impl FitConfig {
+    /// The fit for generated keypoints, which the pipeline runs: Eq. 15 with L_col twenty
+    /// times as stiff (λ_col 16) and aimed at the surface moved 2 mm out
+    /// ([`FitConfig::collision_margin_mm`]), in one solve per frame.
+    ///
+    /// HandDiff's keypoints sink a hand a few millimetres into the object, and with the
+    /// paper's weights in our millimetre units the squared penalty leaves it where the
+    /// keypoints' pull balances it: on the shipped cascade, a mean deepest penetration of
+    /// 2.6 mm a frame (the paper reports 0.041 mm). Aimed past the surface, the stiffer
+    /// penalty's balance lies just outside it: 0.008 mm, for 0.3 mm more keypoint error and
+    /// requested contacts 1.7 mm farther from the surface (still well inside the 5 mm that
+    /// counts as touching), at about a fifth more fitting time, where
+    /// [`FitConfig::pushed_out`] takes five to six times the paper's (generated clips,
+    /// docs/fitting.md). The synthetic capture keeps the paper's fit: its choreographed
+    /// keypoints lie on the surface.
+    pub fn non_penetrating() -> Self {
+        let paper = Self::default();
+        Self {
+            weights: FitWeights {
+                collision: 20.0 * paper.weights.collision,
+                ..paper.weights
+            },
+            collision_margin_mm: 2.0,
+            ..paper
+        }
+    }
+
     /// The paper's fit, then pushed out of the object to within 0.05 mm — the paper's m_dist
     /// of 0.041 mm rounded up ([`FitConfig::penetration_tolerance_mm`]).
     pub fn pushed_out() -> Self {

@@ -162,7 +162,7 @@ fn push_out(
     }
     let mut best = fitted;
     let mut stiffer = FitConfig {
-        collision_margin_mm: PUSH_OUT_MARGIN_MM,
+        collision_margin_mm: config.collision_margin_mm.max(PUSH_OUT_MARGIN_MM),
         ..*config
     };
     for _ in 0..3 {

@@ -12,6 +12,7 @@ use macs_core::hand::{
 use macs_core::mesh::TriMesh;
 use macs_core::object::{Object, SurfaceQuery};
 use macs_core::rotation::RigidTransform;
+use macs_fit::capture::CONTACT_DISTANCE_M;
 use macs_fit::{FitConfig, FitError, FittedFrame, SequenceTargets, fit_sequence};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -393,6 +394,40 @@ fn pushing_out_leaves_a_sunk_hand_within_its_tolerance() {
     // Still the hand the keypoints asked for, a few millimetres away.
     assert!(diagnostics.keypoint_error_mm < 10.0, "{diagnostics:?}");
     assert!(diagnostics.iterations > paper[0].diagnostics[1].iterations);
+}
+
+#[test]
+fn the_non_penetrating_fit_rests_a_sunk_hand_on_the_ball_in_one_solve() {
+    let scene = build_palm_on_sphere(-0.006);
+    let paper = scene.fit(&FitConfig::default());
+    let resting = scene.fit(&FitConfig::non_penetrating());
+    let pushed = scene.fit(&FitConfig::pushed_out());
+    let (_, paper_depth) = contact_and_penetration(&scene, &paper[0]);
+    let (contacts, depth) = contact_and_penetration(&scene, &resting[0]);
+    let diagnostics = resting[0].diagnostics[1];
+    let worst = contacts.iter().fold(0.0f64, |a, b| a.max(*b));
+    eprintln!(
+        "paper {:.3} mm deep, non-penetrating {:.3} mm, contacts worst {:.2} mm; {diagnostics:?}; pushed out {:?}",
+        paper_depth * 1e3,
+        depth * 1e3,
+        worst * 1e3,
+        pushed[0].diagnostics[1]
+    );
+    assert!(paper_depth > 0.001, "paper fit {paper_depth} m deep");
+    // The paper's m_dist, 0.041 mm, is what a generated hand should stay within.
+    assert!(depth < 0.041e-3, "{:.3} mm deep", depth * 1e3);
+    // Resting on the ball, not hovering: every requested contact still counts as touching.
+    assert!(
+        worst < CONTACT_DISTANCE_M,
+        "a contact ends {:.2} mm off",
+        worst * 1e3
+    );
+    assert!(diagnostics.keypoint_error_mm < 10.0, "{diagnostics:?}");
+    // One solve, not the push-out's extra rounds.
+    assert!(
+        diagnostics.iterations < pushed[0].diagnostics[1].iterations,
+        "{diagnostics:?}"
+    );
 }
 
 #[test]
