@@ -64,9 +64,9 @@ pub struct FitConfig {
     /// leaves a vertex where the keypoints' pull balances it, often millimetres deep; a hand
     /// deeper than this is solved again from its solution with λ_col ten times larger and a
     /// collision margin of at least [`PUSH_OUT_MARGIN_MM`], up to three times, and the
-    /// shallower result kept. `None` (the default): the paper's fit alone. Off by default because it costs: on
-    /// generated keypoints most frames penetrate a little, and each round is another full
-    /// solve (docs/fitting.md has the figures).
+    /// shallower result kept. `None` (the default): the paper's fit alone. Off by default
+    /// because it costs: on generated keypoints most frames penetrate a little, and each round
+    /// is another full solve (docs/fitting.md has the figures).
     pub penetration_tolerance_mm: Option<f64>,
     /// Clearance L_col asks of every vertex, in mm: vertices inside the object or closer to
     /// its surface than this are pulled to the surface moved this far out. 0 (the default) is
