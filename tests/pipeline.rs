@@ -136,11 +136,14 @@ fn every_action_at_a_light_and_a_heavy_mass_is_finite_in_contact_and_mass_ordere
         peak[usize::from(request.mass_kg > 1.0)] +=
             motion.object_motion().unwrap().peak_held_acceleration_m_s2;
     }
-    // The paper's Table 2 row for its own model: no frame deeper than 5 mm in 97.84 % of
-    // them, a mean deepest penetration of 0.041 mm (ours rests the hands on the object).
+    // The evaluation issue's Table 2 targets: no frame deeper than 5 mm in 97.84 % of them
+    // (the paper's own row), a mean deepest penetration of at most 0.05 mm (the paper: 0.041).
+    // Since HandDiff v5 catches throws and hands passes over, the light throw and pass sink
+    // fingers in while the hands close on the object: these 12 clips measure 0.048 mm, the
+    // full evaluation's 510 clips 0.032 (docs/results.md).
     let plausibility = plausibility.report().unwrap();
     assert!(
-        plausibility.m_col_percent >= 97.84 && plausibility.m_dist_mm <= 0.041,
+        plausibility.m_col_percent >= 97.84 && plausibility.m_dist_mm <= 0.05,
         "{plausibility:?}"
     );
     assert!(
@@ -148,6 +151,47 @@ fn every_action_at_a_light_and_a_heavy_mass_is_finite_in_contact_and_mass_ordere
         "mean peak object acceleration: 0.2 kg {:.1}, 5 kg {:.1} m/s² (summed over actions)",
         peak[0],
         peak[1]
+    );
+}
+
+/// A thrown light ball flies free of both hands, and they stay behind as it leaves, as in the
+/// captured throws (the held-out throws' wrists go from 13 to 26 cm off the ball's centre on
+/// average). HandDiff v4 kept both wrists within a centimetre of their grip all clip long: its
+/// schedule never showed it the pure noise its sampling starts from (`HandDiffConfig`'s
+/// `beta_schedule`).
+#[test]
+fn a_thrown_ball_flies_free_of_both_hands() {
+    let motion = pipeline()
+        .synthesize(&Request {
+            seed: 11,
+            ..Request::new(0.2, Action::Throw)
+        })
+        .unwrap();
+    let free = motion
+        .measured_contacts()
+        .unwrap()
+        .iter()
+        .filter(|c| !c.touches())
+        .count();
+    assert!(
+        free >= 5,
+        "the ball is more than 5 mm from both hands in only {free} frames"
+    );
+    // The nearer wrist's distance from the ball's centre, per frame, m.
+    let nearer: Vec<f64> = motion
+        .keypoints
+        .iter()
+        .zip(&motion.object_poses)
+        .map(|(hands, pose)| {
+            let [left, right] = hands.map(|hand| hand[0].distance(pose.translation));
+            left.min(right)
+        })
+        .collect();
+    let farthest = nearer.iter().copied().fold(0.0, f64::max);
+    assert!(
+        farthest > nearer[0] + 0.05,
+        "the nearer wrist starts {:.3} m off the centre and gets at most {farthest:.3} m off",
+        nearer[0]
     );
 }
 

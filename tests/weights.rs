@@ -4,7 +4,7 @@
 
 use macs::core::action::Action;
 use macs::core::burn::tensor::Device;
-use macs::core::diffusion::{DdimOptions, Sampler};
+use macs::core::diffusion::{BetaSchedule, DdimOptions, Sampler};
 use macs::core::nets::{MotionRequest, NetError};
 
 #[test]
@@ -113,6 +113,8 @@ fn the_shipped_hand_and_contact_models_give_keypoints_and_probabilities_for_both
     let device = Device::flex();
     let hands = macs::weights::hand_generator(&device).unwrap();
     assert_eq!(hands.config().diffusion_steps, 150);
+    // Trained to start from pure noise, as its sampling does (`HandDiffConfig::beta_schedule`).
+    assert_eq!(hands.config().beta_schedule, BetaSchedule::COSINE);
     let contacts = macs::weights::contact_predictor(&device).unwrap();
     let v = contacts.config().vertex_count;
     assert!(v > 500, "{v} vertices per hand");

@@ -277,6 +277,12 @@ pub struct TrainArgs {
     /// or zeros.
     #[arg(long, value_enum, default_value_t = PaddingArg::Edge)]
     pub frame_padding: PaddingArg,
+    /// HandDiff's variances β_t over its 150 steps: the cosine schedule (the default since the
+    /// v5 weights), whose last step is pure noise as sampling's first is, or the linear
+    /// 1e-4 … 0.02 of v4 and before, which keeps 47 % of the keypoints in x_T and gave hands
+    /// that never let go of a thrown object (BENCHMARKS.md).
+    #[arg(long, value_enum, default_value_t = ScheduleArg::Cosine)]
+    pub hand_schedule: ScheduleArg,
     /// How TrajDiff's residual blocks take the step, mass and action: a gain and an offset
     /// on the normalised features (the default since the v4 weights: closer to the data at
     /// the light end, BENCHMARKS.md), or an offset alone (v3 and before).
@@ -320,6 +326,15 @@ pub enum PaddingArg {
     Zeros,
     /// The first and last frame repeated.
     Edge,
+}
+
+/// A diffusion model's β schedule.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ScheduleArg {
+    /// Nichol & Dhariwal's cosine.
+    Cosine,
+    /// Ho et al.'s linear 1e-4 … 0.02.
+    Linear,
 }
 
 /// How a residual block takes its embedding.

@@ -6,7 +6,7 @@ use anyhow::{Context, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use macs::core::burn::tensor::Device;
 use macs::core::data::Split;
-use macs::core::diffusion::Prediction;
+use macs::core::diffusion::{BetaSchedule, Prediction};
 use macs::core::nets::{
     BaselineConfig, BaselineKind, BaselineTarget, BaselineTraining, BlockConditioning,
     ConNetConfig, ContactDataStats, ContactTraining, FramePadding, HandArchitecture, HandDataStats,
@@ -20,7 +20,7 @@ use BaselineTarget::{Hands, Trajectory};
 
 use crate::args::{
     ConditioningArg, DeviceArg, HandArchArg, LossTermArg, ModelArg, PaddingArg, PredictArg,
-    TrainArgs,
+    ScheduleArg, TrainArgs,
 };
 use crate::clips::load_clips;
 use crate::plot::plot_losses;
@@ -203,7 +203,11 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
                     .with_seed(args.seed)
                     .with_mass_conditioned(!args.no_mass)
                     .with_prediction(prediction)
-                    .with_frame_padding(frame_padding);
+                    .with_frame_padding(frame_padding)
+                    .with_beta_schedule(match args.hand_schedule {
+                        ScheduleArg::Cosine => BetaSchedule::COSINE,
+                        ScheduleArg::Linear => BetaSchedule::LINEAR,
+                    });
                 let paper = HandLossWeights::new();
                 let weights = HandLossWeights {
                     vel: kept(LossTermArg::Vel, paper.vel),

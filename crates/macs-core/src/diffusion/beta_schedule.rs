@@ -22,7 +22,8 @@ pub enum BetaSchedule {
     },
     /// Nichol & Dhariwal (2021): ᾱ(t) = f(t)/f(0), f(t) = cos²(((t/T) + s)/(1 + s) · π/2),
     /// β_t = min(1 − ᾱ(t+1)/ᾱ(t), `max_beta`). It destroys information more evenly than the
-    /// linear schedule, which wastes its last steps on near-pure noise when T is small.
+    /// linear schedule and reaches pure noise at t = T for any T, where Ho et al.'s linear
+    /// endpoints, set for T = 1000, leave √ᾱ_T = 0.22 of the data at T = 300 and 0.47 at 150.
     Cosine {
         /// The offset s that keeps β_0 from being vanishingly small (0.008 in the paper).
         offset: f64,

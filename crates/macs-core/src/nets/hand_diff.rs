@@ -37,7 +37,7 @@ use super::{
     UNet2d, UNet2dConfig,
 };
 use crate::data::TWO_HAND_KEYPOINTS;
-use crate::diffusion::{DiffusionError, NoiseSchedule, Prediction, without_mass};
+use crate::diffusion::{BetaSchedule, DiffusionError, NoiseSchedule, Prediction, without_mass};
 
 /// Which network HandDiff is, with its base width (see the module docs for the two).
 ///
@@ -110,6 +110,15 @@ pub struct HandDiffConfig {
     /// Diffusion steps T (150 for HandDiff in the paper, supplementary C).
     #[config(default = 150)]
     pub diffusion_steps: usize,
+    /// The variances β_t over those steps: cosine, which ends at √ᾱ_T ≈ 3e-4, so training
+    /// reaches the pure noise that sampling starts from. Every HandDiff before v5 was trained
+    /// with the linear 1e-4 … 0.02 of Ho et al., whose endpoints were chosen for T = 1000:
+    /// over 150 steps they leave √ᾱ_T = 0.47 of the clean keypoints in x_T, and such a network
+    /// learned to read the keypoints out of x_t rather than to make them; from pure noise it
+    /// drew hands that stayed on the object whatever the action. Their configs name no
+    /// schedule and are refused, not sampled with one they did not learn.
+    #[config(default = "BetaSchedule::COSINE")]
+    pub beta_schedule: BetaSchedule,
     /// Seed of the initial weights.
     #[config(default = 0)]
     pub seed: u64,
@@ -169,13 +178,13 @@ impl HandDiffConfig {
             .with_frame_padding(self.frame_padding)
     }
 
-    /// The linear β schedule (1e-4 … 0.02) over `diffusion_steps`, the paper's.
+    /// The `beta_schedule` over `diffusion_steps`.
     ///
     /// # Errors
     ///
     /// [`DiffusionError::NoSteps`] when `diffusion_steps` is 0.
     pub fn schedule(&self) -> Result<NoiseSchedule, DiffusionError> {
-        NoiseSchedule::linear(self.diffusion_steps)
+        NoiseSchedule::new(self.beta_schedule, self.diffusion_steps)
     }
 
     /// Multiply–accumulates of the network's convolutions for one sample of `frames` frames,
@@ -297,6 +306,7 @@ mod tests {
     use super::*;
     use crate::action::Action;
     use crate::diffusion::{NoiseSource, condition_tensor, condition_vector};
+    use crate::nets::{NetError, parse_config};
 
     const TINY: [HandArchitecture; 2] = [
         HandArchitecture::Conv2d { base_channels: 8 },
@@ -422,6 +432,41 @@ mod tests {
         assert_eq!(
             (paper.architecture, paper.diffusion_steps),
             (HandArchitecture::CONV2D, 150)
+        );
+    }
+
+    /// How much of the clean keypoints x_T still holds at the last step: what separates the
+    /// two schedules (see `beta_schedule`), and why a config that names none is refused.
+    #[test]
+    fn only_the_cosine_schedule_leaves_hand_diff_pure_noise_at_its_last_step() {
+        let signal_at_t = |config: &HandDiffConfig| {
+            *config
+                .schedule()
+                .unwrap()
+                .sqrt_alphas_cumprod()
+                .last()
+                .unwrap()
+        };
+        let config = HandDiffConfig::new(HandDataStats::IDENTITY, TrajDataStats::IDENTITY);
+        assert_eq!(config.beta_schedule, BetaSchedule::COSINE);
+        let cosine = signal_at_t(&config);
+        assert!(cosine < 1e-3, "√ᾱ_T = {cosine}");
+        let linear = signal_at_t(&config.clone().with_beta_schedule(BetaSchedule::LINEAR));
+        assert!((linear - 0.468).abs() < 0.002, "√ᾱ_T = {linear}");
+
+        let json = serde_json::to_string(&config.clone().with_beta_schedule(BetaSchedule::LINEAR));
+        let back: HandDiffConfig = parse_config(json.unwrap().as_bytes(), "hand").unwrap();
+        assert_eq!(back.beta_schedule, BetaSchedule::LINEAR);
+        let mut legacy: serde_json::Value = serde_json::to_value(&config).unwrap();
+        legacy
+            .as_object_mut()
+            .unwrap()
+            .remove("beta_schedule")
+            .unwrap();
+        let refused = parse_config::<HandDiffConfig>(legacy.to_string().as_bytes(), "hand");
+        assert!(
+            matches!(&refused, Err(NetError::Config { reason }) if reason.contains("beta_schedule")),
+            "{refused:?}"
         );
     }
 
