@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use macs::core::data::Split;
+use macs::core::diffusion::BetaSchedule;
 
 /// MACS: mass-conditioned 3D hand and object motion synthesis.
 #[derive(Debug, Parser)]
@@ -283,6 +284,13 @@ pub struct TrainArgs {
     /// that never let go of a thrown object (BENCHMARKS.md).
     #[arg(long, value_enum, default_value_t = ScheduleArg::Cosine)]
     pub hand_schedule: ScheduleArg,
+    /// TrajDiff's variances β_t over its 300 steps: the linear 1e-4 … 0.02 (the default, the
+    /// shipped TrajDiff's), which keeps 22 % of the trajectory in x_T, or the cosine schedule,
+    /// whose last step is pure noise: trained with it, TrajDiff varied its trajectories more
+    /// but came out further from the held-out clips' accelerations at every mass
+    /// (BENCHMARKS.md).
+    #[arg(long, value_enum, default_value_t = ScheduleArg::Linear)]
+    pub traj_schedule: ScheduleArg,
     /// How TrajDiff's residual blocks take the step, mass and action: a gain and an offset
     /// on the normalised features (the default since the v4 weights: closer to the data at
     /// the light end, BENCHMARKS.md), or an offset alone (v3 and before).
@@ -335,6 +343,15 @@ pub enum ScheduleArg {
     Cosine,
     /// Ho et al.'s linear 1e-4 … 0.02.
     Linear,
+}
+
+impl From<ScheduleArg> for BetaSchedule {
+    fn from(arg: ScheduleArg) -> Self {
+        match arg {
+            ScheduleArg::Cosine => BetaSchedule::COSINE,
+            ScheduleArg::Linear => BetaSchedule::LINEAR,
+        }
+    }
 }
 
 /// How a residual block takes its embedding.

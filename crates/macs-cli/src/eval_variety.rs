@@ -17,6 +17,7 @@ use macs::core::data::Clip;
 use macs::core::diffusion::Sampler;
 use macs::core::metrics::{
     AccelerationPool, BoneLengths, DiversityOptions, KeypointFrame, Spread, Variety, variety,
+    wrist_opening_m,
 };
 use macs::core::nets::{
     BaselineGenerator, FrameKeypoints, HandGenerator, KEYPOINT_CHANNELS, MotionRequest,
@@ -24,6 +25,7 @@ use macs::core::nets::{
     load_weights, parse_config, recognizer_batch, trajectory_from_poses,
 };
 use macs::core::rotation::RigidTransform;
+use ndarray::Array3;
 use serde::{Deserialize, Serialize};
 
 use crate::eval_hand_terms::object_relative;
@@ -53,6 +55,11 @@ pub struct VarietyRow {
     /// acc. dist of the object-relative hand keypoints against ground truth's, m/s² (`None`
     /// as for the bones): spread that comes from jitter shows here.
     pub hand_acc_dist_m_s2: Option<f64>,
+    /// How much farther the nearer wrist is from the object at the end of a throw than at its
+    /// start, cm, the mean over the throws ([`wrist_opening_m`]; `None` without hands or
+    /// without throws): hands that keep their grip through a throw keep every other column
+    /// of this table in range.
+    pub throw_opening_cm: Option<f64>,
 }
 
 /// Table 1.
@@ -243,13 +250,20 @@ pub fn evaluate(
     {
         let (hands, labels) = recognise_clips(&judges.hands, &truth_refs, &device)?;
         let (trajectory, _) = recognise_clips(&judges.trajectory, &truth_refs, &device)?;
-        rows.push(row(
+        let mut truth_row = row(
             "GT",
             (Some(hands), trajectory),
             &truth_actions,
             labels,
             &settings.options,
-        )?);
+        )?;
+        let throws: Vec<Array3<f32>> = truth
+            .iter()
+            .filter(|clip| clip.action() == Action::Throw)
+            .map(|clip| clip.keypoints().to_owned())
+            .collect();
+        truth_row.throw_opening_cm = throw_opening_cm(&throws)?;
+        rows.push(truth_row);
     }
     let conditions = ours.conditions();
     let actions: Vec<Action> = conditions.iter().filter_map(|r| r.action).collect();
@@ -279,12 +293,23 @@ pub fn evaluate(
         )?;
         if let Some(keypoints) = &generated.keypoints {
             let (mut bones, mut accelerations) = (BoneLengths::new(), AccelerationPool::new());
-            for (track, points) in generated.tracks.iter().zip(keypoints) {
+            let mut throws = Vec::new();
+            let motions = generated
+                .requests
+                .iter()
+                .zip(&generated.tracks)
+                .zip(keypoints);
+            for ((request, track), points) in motions {
                 for frame in points {
                     bones.add_frame(frame.as_flattened())?;
                 }
-                accelerations.add_keypoint_tracks(object_relative(track, points).view(), fps)?;
+                let relative = object_relative(track, points);
+                accelerations.add_keypoint_tracks(relative.view(), fps)?;
+                if request.action == Some(Action::Throw) {
+                    throws.push(relative);
+                }
             }
+            generated_row.throw_opening_cm = throw_opening_cm(&throws)?;
             generated_row.bone_mean_deviation_mm =
                 Some(bones.deviation_from(&truth_bones)?.max_mean_mm);
             generated_row.hand_acc_dist_m_s2 =
@@ -322,7 +347,21 @@ fn row(
         trajectory_action_accuracy_percent: 100.0 * trajectory_accuracy,
         bone_mean_deviation_mm: None,
         hand_acc_dist_m_s2: None,
+        throw_opening_cm: None,
     })
+}
+
+/// The mean [`wrist_opening_m`] of `throws` (object-relative keypoints), cm, over windows of
+/// a tenth of their frames; `None` without a throw.
+fn throw_opening_cm(throws: &[Array3<f32>]) -> anyhow::Result<Option<f64>> {
+    if throws.is_empty() {
+        return Ok(None);
+    }
+    let mut sum = 0.0;
+    for keypoints in throws {
+        sum += wrist_opening_m(keypoints.view(), (keypoints.dim().0 / 10).max(1))?;
+    }
+    Ok(Some(100.0 * sum / throws.len() as f64))
 }
 
 /// What `ours` generated before ConNet and the fit, as Table 1 measures a generator.
@@ -382,15 +421,20 @@ pub fn markdown(report: &VarietyReport) -> String {
         "Features of recognisers trained on ground truth only (`macs train recognizers`); S_d = {}, \
          S_l = {}, mean ± 95 % interval over {} draws. Values are in the recognisers' feature units, \
          so only the ratios to GT compare with the paper's (its numbers, from its own network, are \
-         in brackets). The last two columns are the largest deviation of a bone's mean length \
-         from ground truth's and the acc. dist of the object-relative hand keypoints (Table 3's \
-         measure): diversity that comes from implausible or jittering hands shows there.\n",
+         in brackets). The bone and acc. dist columns are the largest deviation of a bone's mean \
+         length from ground truth's and the acc. dist of the object-relative hand keypoints \
+         (Table 3's measure): diversity that comes from implausible or jittering hands shows \
+         there. The \
+         throws' opening is how much farther the nearer wrist is from the object over the \
+         last tenth of a throw than over its first (`metrics::release`): about 0 for hands \
+         that keep their grip, which every other column lets through.\n",
         o.diversity_pairs, o.multimodality_pairs, o.repeats
     );
     text.push_str(
         "| | motions | hand diversity ↑ | hand multimodality ↑ | trajectory diversity ↑ \
-         | trajectory multimodality ↑ | action recognised (hands / trajectory) | bone length off (mm) ↓ | hand acc. dist (m/s²) ↓ |\n\
-         |---|---|---|---|---|---|---|---|---|\n",
+         | trajectory multimodality ↑ | action recognised (hands / trajectory) | bone length off (mm) ↓ | hand acc. dist (m/s²) ↓ \
+         | throws' opening (cm) |\n\
+         |---|---|---|---|---|---|---|---|---|---|\n",
     );
     let gt = report.rows.first();
     for r in &report.rows {
@@ -415,9 +459,10 @@ pub fn markdown(report: &VarietyReport) -> String {
         };
         let bones = figure(r.bone_mean_deviation_mm, 1);
         let jitter = figure(r.hand_acc_dist_m_s2, 2);
+        let opening = figure(r.throw_opening_cm, 1);
         let _ = writeln!(
             text,
-            "| {} | {} | {} | {} | {} | {} | {hand_accuracy} / {:.0} % | {bones} | {jitter} |",
+            "| {} | {} | {} | {} | {} | {} | {hand_accuracy} / {:.0} % | {bones} | {jitter} | {opening} |",
             r.source,
             r.motions,
             cell(

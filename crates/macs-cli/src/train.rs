@@ -6,7 +6,7 @@ use anyhow::{Context, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use macs::core::burn::tensor::Device;
 use macs::core::data::Split;
-use macs::core::diffusion::{BetaSchedule, Prediction};
+use macs::core::diffusion::Prediction;
 use macs::core::nets::{
     BaselineConfig, BaselineKind, BaselineTarget, BaselineTraining, BlockConditioning,
     ConNetConfig, ContactDataStats, ContactTraining, FramePadding, HandArchitecture, HandDataStats,
@@ -20,7 +20,7 @@ use BaselineTarget::{Hands, Trajectory};
 
 use crate::args::{
     ConditioningArg, DeviceArg, HandArchArg, LossTermArg, ModelArg, PaddingArg, PredictArg,
-    ScheduleArg, TrainArgs,
+    TrainArgs,
 };
 use crate::clips::load_clips;
 use crate::plot::plot_losses;
@@ -183,7 +183,8 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
                     .with_prediction(prediction)
                     .with_frame_padding(frame_padding)
                     .with_block_conditioning(traj_conditioning)
-                    .with_mass_gain(args.traj_mass_gain);
+                    .with_mass_gain(args.traj_mass_gain)
+                    .with_beta_schedule(args.traj_schedule.into());
                 let paper = TrajLossWeights::new();
                 let weights = TrajLossWeights {
                     vel: kept(LossTermArg::Vel, paper.vel),
@@ -204,10 +205,7 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
                     .with_mass_conditioned(!args.no_mass)
                     .with_prediction(prediction)
                     .with_frame_padding(frame_padding)
-                    .with_beta_schedule(match args.hand_schedule {
-                        ScheduleArg::Cosine => BetaSchedule::COSINE,
-                        ScheduleArg::Linear => BetaSchedule::LINEAR,
-                    });
+                    .with_beta_schedule(args.hand_schedule.into());
                 let paper = HandLossWeights::new();
                 let weights = HandLossWeights {
                     vel: kept(LossTermArg::Vel, paper.vel),

@@ -103,7 +103,14 @@ fn a_quick_evaluation_writes_every_table() {
     assert_eq!(sources, ["GT", "Ours", "VAE", "VAE-GAN"]);
     for row in variety {
         assert!(row["trajectory"]["diversity"]["mean"].as_f64().unwrap() > 0.0);
+        // Every source here has hands, so each says how far they fall behind its throws.
+        assert!(
+            row["throw_opening_cm"].as_f64().unwrap().is_finite(),
+            "{row}"
+        );
     }
+    // The captured throws let go: the object leaves both wrists behind.
+    assert!(variety[0]["throw_opening_cm"].as_f64().unwrap() > 0.0);
     let probe = &report["probe"];
     let overall = probe["ours_percent"].as_f64().unwrap();
     assert!((0.0..=100.0).contains(&overall));

@@ -68,6 +68,23 @@ pub fn two_hand_bones() -> [(usize, usize); TWO_HAND_BONES] {
     })
 }
 
+/// The frame count of a `[frame, 42, xyz]` keypoint sequence.
+///
+/// # Errors
+/// [`MetricsError::ShapeMismatch`] for any other shape.
+pub(crate) fn two_hand_frames(keypoints: ArrayView3<'_, f32>) -> Result<usize, MetricsError> {
+    let (frames, count, axes) = keypoints.dim();
+    if (count, axes) == (TWO_HAND_KEYPOINTS, 3) {
+        Ok(frames)
+    } else {
+        Err(MetricsError::ShapeMismatch {
+            what: "keypoints [frame, keypoint, xyz]",
+            expected: vec![frames, TWO_HAND_KEYPOINTS, 3],
+            got: keypoints.shape().to_vec(),
+        })
+    }
+}
+
 /// The length statistics of one bone over a set of frames, in metres.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BoneStats {
@@ -188,14 +205,7 @@ impl BoneLengths {
     /// [`MetricsError::ShapeMismatch`] unless the shape is `[N, 42, 3]`,
     /// [`MetricsError::NonFinite`] for a NaN or infinite coordinate; nothing is added on error.
     pub fn add_sequence(&mut self, keypoints: ArrayView3<'_, f32>) -> Result<(), MetricsError> {
-        let (frames, count, axes) = keypoints.dim();
-        if (count, axes) != (TWO_HAND_KEYPOINTS, 3) {
-            return Err(MetricsError::ShapeMismatch {
-                what: "keypoints [frame, keypoint, xyz]",
-                expected: vec![frames, TWO_HAND_KEYPOINTS, 3],
-                got: keypoints.shape().to_vec(),
-            });
-        }
+        let frames = two_hand_frames(keypoints)?;
         if let Some(index) = keypoints.iter().position(|x| !x.is_finite()) {
             return Err(MetricsError::NonFinite {
                 what: "keypoints",

@@ -12,6 +12,8 @@
 //!   set ([`BoneDeviation`], 5 mm tolerance).
 //! - Diversity and multimodality (Table 1): [`variety`] of motion-feature vectors, Guo et al.'s
 //!   definitions with repeated seeded draws ([`DiversityOptions`], [`Variety`]).
+//! - Whether a throw lets go: [`wrist_opening_m`], how far the nearer wrist falls behind the
+//!   object over a motion.
 //! - The mass probe standing in for the user study: [`heavier_choice_percent`].
 //! - Mass trends ([`mass_trends`]): per-mass peak speed, peak held acceleration and palm
 //!   contact share, and whether they move with mass as physics says ([`TrendStatistic`]).
@@ -29,6 +31,7 @@ pub mod mass_probe;
 pub mod mass_trend;
 pub mod motion;
 pub mod plausibility;
+pub mod release;
 pub mod wasserstein;
 
 pub use acceleration::{AccelerationPool, KeypointFrame, point_accelerations, track_accelerations};
@@ -47,4 +50,5 @@ pub use mass_trend::{
 };
 pub use motion::{ObjectMotion, RegionContacts, object_centres};
 pub use plausibility::{Plausibility, PlausibilityTally, counts_for_touch};
+pub use release::wrist_opening_m;
 pub use wasserstein::wasserstein_1;

@@ -10,7 +10,7 @@ use super::weights::{
     MAX_DIFFUSION_STEPS, MAX_DIFFUSION_WIDTH, NetworkConfig, check_groups, check_size,
 };
 use super::{BlockConditioning, FramePadding, TRAJ_CHANNELS, TrajDataStats, UNet1d, UNet1dConfig};
-use crate::diffusion::{DiffusionError, NoiseSchedule, Prediction, with_mass_gain};
+use crate::diffusion::{BetaSchedule, DiffusionError, NoiseSchedule, Prediction, with_mass_gain};
 
 /// Everything that defines a TrajDiff model besides its weights: the network size, the
 /// diffusion length and the data normalisation it was trained with.
@@ -30,6 +30,15 @@ pub struct TrajDiffConfig {
     /// Diffusion steps T (300 for TrajDiff in the paper, supplementary C).
     #[config(default = 300)]
     pub diffusion_steps: usize,
+    /// The variances β_t over those steps: the linear 1e-4 … 0.02 of Ho et al., the shipped
+    /// TrajDiff's, which over 300 steps leaves √ᾱ_T = 0.22 of the clean trajectory in x_T.
+    /// HandDiff at 150 steps (√ᾱ_T = 0.47) learned to copy its input with it and needed the
+    /// cosine schedule (`HandDiffConfig::beta_schedule`); TrajDiff trained with cosine
+    /// (√ᾱ_T = 3e-4) varied its trajectories more but followed the mass less closely at every
+    /// training mass, so it does not ship (BENCHMARKS.md). A config that names no schedule is
+    /// refused, not sampled with one it did not learn.
+    #[config(default = "BetaSchedule::LINEAR")]
+    pub beta_schedule: BetaSchedule,
     /// Seed of the initial weights.
     #[config(default = 0)]
     pub seed: u64,
@@ -71,13 +80,13 @@ impl TrajDiffConfig {
             .with_block_conditioning(self.block_conditioning)
     }
 
-    /// The linear β schedule (1e-4 … 0.02) over `diffusion_steps`, the paper's.
+    /// The `beta_schedule` over `diffusion_steps`.
     ///
     /// # Errors
     ///
     /// [`DiffusionError::NoSteps`] when `diffusion_steps` is 0.
     pub fn schedule(&self) -> Result<NoiseSchedule, DiffusionError> {
-        NoiseSchedule::linear(self.diffusion_steps)
+        NoiseSchedule::new(self.beta_schedule, self.diffusion_steps)
     }
 
     /// Builds the model on `device` (an autodiff device to train it) with seeded weights.
@@ -191,6 +200,25 @@ mod tests {
         let mut old = serde_json::to_value(&config).unwrap();
         old.as_object_mut().unwrap().remove("frame_padding");
         assert!(serde_json::from_value::<TrajDiffConfig>(old).is_err());
+    }
+
+    /// The share of the clean trajectory left in x_T over the paper's 300 steps: the default
+    /// linear schedule keeps a fifth of it, the cosine one none.
+    #[test]
+    fn only_the_cosine_schedule_ends_trajectory_training_in_pure_noise() {
+        let signal_at_t = |kind| {
+            let config = config().with_diffusion_steps(300).with_beta_schedule(kind);
+            *config
+                .schedule()
+                .unwrap()
+                .sqrt_alphas_cumprod()
+                .last()
+                .unwrap()
+        };
+        assert_eq!(config().beta_schedule, BetaSchedule::LINEAR);
+        assert!(signal_at_t(BetaSchedule::COSINE) < 1e-3);
+        let linear = signal_at_t(BetaSchedule::LINEAR);
+        assert!((linear - 0.219).abs() < 0.002, "√ᾱ_T = {linear}");
     }
 
     #[test]

@@ -100,7 +100,7 @@ impl TrajGenerator {
     /// # Errors
     ///
     /// [`NetError::GuidanceMismatch`] unless this model sees the mass and `free` does not,
-    /// and both were trained with the same diffusion steps and data statistics.
+    /// and both were trained with the same diffusion steps, β schedule and data statistics.
     pub fn with_mass_guidance(
         mut self,
         free: TrajGenerator,
@@ -110,8 +110,11 @@ impl TrajGenerator {
             Some("a mass-conditioned model to guide")
         } else if free.config.mass_conditioned {
             Some("a guiding model trained without mass (--no-mass)")
-        } else if free.config.diffusion_steps != self.config.diffusion_steps {
-            Some("both models trained with the same diffusion steps")
+        } else if free.config.diffusion_steps != self.config.diffusion_steps
+            || free.config.beta_schedule != self.config.beta_schedule
+        {
+            // ε̂_free and ε̂_mass are only comparable at the same noise level.
+            Some("both models trained with the same diffusion steps and β schedule")
         } else if free.config.stats != self.config.stats {
             Some("both models trained on the same data statistics")
         } else {
@@ -222,7 +225,7 @@ mod tests {
     use burn::module::Module;
 
     use super::*;
-    use crate::diffusion::DdimOptions;
+    use crate::diffusion::{BetaSchedule, DdimOptions};
     use crate::nets::TrajDataStats;
     use crate::nets::test_support::on_threads;
 
@@ -361,6 +364,12 @@ mod tests {
                 .with_diffusion_steps(13),
         );
         assert!(refused(conditioned.clone(), longer).contains("diffusion steps"));
+        let cosine = generator(
+            config()
+                .with_mass_conditioned(false)
+                .with_beta_schedule(BetaSchedule::COSINE),
+        );
+        assert!(refused(conditioned.clone(), cosine).contains("β schedule"));
         let stats = TrajDataStats {
             vertex_scale_m: 0.5,
             ..TrajDataStats::IDENTITY
