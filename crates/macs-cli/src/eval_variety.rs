@@ -25,7 +25,7 @@ use macs::core::nets::{
     load_weights, parse_config, recognizer_batch, trajectory_from_poses,
 };
 use macs::core::rotation::RigidTransform;
-use ndarray::Array3;
+use ndarray::ArrayView3;
 use serde::{Deserialize, Serialize};
 
 use crate::eval_hand_terms::object_relative;
@@ -257,12 +257,12 @@ pub fn evaluate(
             labels,
             &settings.options,
         )?;
-        let throws: Vec<Array3<f32>> = truth
+        let openings = truth
             .iter()
             .filter(|clip| clip.action() == Action::Throw)
-            .map(|clip| clip.keypoints().to_owned())
-            .collect();
-        truth_row.throw_opening_cm = throw_opening_cm(&throws)?;
+            .map(|clip| throw_opening_m(clip.keypoints()))
+            .collect::<anyhow::Result<Vec<f64>>>()?;
+        truth_row.throw_opening_cm = mean_cm(&openings);
         rows.push(truth_row);
     }
     let conditions = ours.conditions();
@@ -293,7 +293,7 @@ pub fn evaluate(
         )?;
         if let Some(keypoints) = &generated.keypoints {
             let (mut bones, mut accelerations) = (BoneLengths::new(), AccelerationPool::new());
-            let mut throws = Vec::new();
+            let mut openings = Vec::new();
             let motions = generated
                 .requests
                 .iter()
@@ -306,10 +306,10 @@ pub fn evaluate(
                 let relative = object_relative(track, points);
                 accelerations.add_keypoint_tracks(relative.view(), fps)?;
                 if request.action == Some(Action::Throw) {
-                    throws.push(relative);
+                    openings.push(throw_opening_m(relative.view())?);
                 }
             }
-            generated_row.throw_opening_cm = throw_opening_cm(&throws)?;
+            generated_row.throw_opening_cm = mean_cm(&openings);
             generated_row.bone_mean_deviation_mm =
                 Some(bones.deviation_from(&truth_bones)?.max_mean_mm);
             generated_row.hand_acc_dist_m_s2 =
@@ -351,17 +351,17 @@ fn row(
     })
 }
 
-/// The mean [`wrist_opening_m`] of `throws` (object-relative keypoints), cm, over windows of
-/// a tenth of their frames; `None` without a throw.
-fn throw_opening_cm(throws: &[Array3<f32>]) -> anyhow::Result<Option<f64>> {
-    if throws.is_empty() {
-        return Ok(None);
-    }
-    let mut sum = 0.0;
-    for keypoints in throws {
-        sum += wrist_opening_m(keypoints.view(), (keypoints.dim().0 / 10).max(1))?;
-    }
-    Ok(Some(100.0 * sum / throws.len() as f64))
+/// The [`wrist_opening_m`] of one throw's object-relative keypoints, over windows of a tenth
+/// of its frames.
+fn throw_opening_m(keypoints: ArrayView3<'_, f32>) -> anyhow::Result<f64> {
+    let window = (keypoints.dim().0 / 10).max(1);
+    Ok(wrist_opening_m(keypoints, window)?)
+}
+
+/// The mean of `openings_m` in cm; `None` without a throw.
+fn mean_cm(openings_m: &[f64]) -> Option<f64> {
+    (!openings_m.is_empty())
+        .then(|| 100.0 * openings_m.iter().sum::<f64>() / openings_m.len() as f64)
 }
 
 /// What `ours` generated before ConNet and the fit, as Table 1 measures a generator.
@@ -424,10 +424,9 @@ pub fn markdown(report: &VarietyReport) -> String {
          in brackets). The bone and acc. dist columns are the largest deviation of a bone's mean \
          length from ground truth's and the acc. dist of the object-relative hand keypoints \
          (Table 3's measure): diversity that comes from implausible or jittering hands shows \
-         there. The \
-         throws' opening is how much farther the nearer wrist is from the object over the \
-         last tenth of a throw than over its first (`metrics::release`): about 0 for hands \
-         that keep their grip, which every other column lets through.\n",
+         there. The throws' opening is how much farther the nearer wrist is from the object \
+         over the last tenth of a throw than over its first (`metrics::release`): about 0 for \
+         hands that keep their grip, which every other column lets through.\n",
         o.diversity_pairs, o.multimodality_pairs, o.repeats
     );
     text.push_str(
