@@ -291,6 +291,11 @@ pub struct TrainArgs {
     /// (BENCHMARKS.md).
     #[arg(long, value_enum, default_value_t = ScheduleArg::Linear)]
     pub traj_schedule: ScheduleArg,
+    /// The last β of TrajDiff's linear schedule (default 0.02, Ho et al.'s). A larger one
+    /// leaves less of the trajectory in x_T (0.04: √ᾱ_T = 0.047 at 300 steps) without the
+    /// cosine schedule's shape. Only with `--traj-schedule linear`.
+    #[arg(long)]
+    pub traj_beta_end: Option<f64>,
     /// How TrajDiff's residual blocks take the step, mass and action: a gain and an offset
     /// on the normalised features (the default since the v4 weights: closer to the data at
     /// the light end, BENCHMARKS.md), or an offset alone (v3 and before).

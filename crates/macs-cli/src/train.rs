@@ -6,7 +6,7 @@ use anyhow::{Context, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use macs::core::burn::tensor::Device;
 use macs::core::data::Split;
-use macs::core::diffusion::Prediction;
+use macs::core::diffusion::{BetaSchedule, Prediction};
 use macs::core::nets::{
     BaselineConfig, BaselineKind, BaselineTarget, BaselineTraining, BlockConditioning,
     ConNetConfig, ContactDataStats, ContactTraining, FramePadding, HandArchitecture, HandDataStats,
@@ -20,7 +20,7 @@ use BaselineTarget::{Hands, Trajectory};
 
 use crate::args::{
     ConditioningArg, DeviceArg, HandArchArg, LossTermArg, ModelArg, PaddingArg, PredictArg,
-    TrainArgs,
+    ScheduleArg, TrainArgs,
 };
 use crate::clips::load_clips;
 use crate::plot::plot_losses;
@@ -145,6 +145,16 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
     if args.no_mass && networks.iter().any(|n| !n.has_mass_switch()) {
         bail!("--no-mass applies to the generators (traj, hand, vae, vaegan) only");
     }
+    let traj_schedule = match (args.traj_schedule, args.traj_beta_end) {
+        (ScheduleArg::Linear, Some(beta_end)) => BetaSchedule::linear_to(beta_end),
+        (ScheduleArg::Cosine, Some(_)) => {
+            bail!("--traj-beta-end applies to the linear schedule only (--traj-schedule linear)")
+        }
+        (schedule, None) => schedule.into(),
+    };
+    if args.traj_beta_end.is_some() && !networks.contains(&Network::Traj) {
+        bail!("--traj-beta-end applies to traj only");
+    }
     let device = match args.device {
         DeviceArg::Flex => Device::flex(),
         #[cfg(feature = "ndarray")]
@@ -184,7 +194,7 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
                     .with_frame_padding(frame_padding)
                     .with_block_conditioning(traj_conditioning)
                     .with_mass_gain(args.traj_mass_gain)
-                    .with_beta_schedule(args.traj_schedule.into());
+                    .with_beta_schedule(traj_schedule);
                 let paper = TrajLossWeights::new();
                 let weights = TrajLossWeights {
                     vel: kept(LossTermArg::Vel, paper.vel),

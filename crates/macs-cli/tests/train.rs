@@ -100,6 +100,41 @@ fn trains_resumes_and_refuses_what_it_cannot_continue() {
         "{stderr}"
     );
 
+    // TrajDiff's linear schedule can end at another β; the config records it, and the knob
+    // is refused where it means nothing or gives a β of 1 or more.
+    let beta_end = |extra: &[&str]| {
+        let mut args: Vec<&str> = "train traj --data data --out runs_beta --batch 2 --steps 1"
+            .split(' ')
+            .collect();
+        args.extend(extra);
+        macs(dir.path(), &args)
+    };
+    let (ok, _, stderr) = beta_end(&["--traj-beta-end", "0.04"]);
+    assert!(ok, "{stderr}");
+    let config = std::fs::read_to_string(dir.path().join("runs_beta/traj/config.json")).unwrap();
+    assert!(config.contains("\"beta_end\": 0.04"), "{config}");
+    let (ok, _, stderr) = beta_end(&["--traj-schedule", "cosine", "--traj-beta-end", "0.04"]);
+    assert!(!ok && stderr.contains("linear schedule only"), "{stderr}");
+    let (ok, _, stderr) = beta_end(&["--traj-beta-end", "1.5", "--restart"]);
+    assert!(
+        !ok && stderr.contains("must lie strictly between 0 and 1"),
+        "{stderr}"
+    );
+    let (ok, _, stderr) = macs(
+        dir.path(),
+        &[
+            "train",
+            "hand",
+            "--data",
+            "data",
+            "--out",
+            "runs_beta",
+            "--traj-beta-end",
+            "0.04",
+        ],
+    );
+    assert!(!ok && stderr.contains("applies to traj only"), "{stderr}");
+
     let (ok, _, stderr) = macs(
         dir.path(),
         &["train", "traj", "--data", "missing", "--out", "runs2"],

@@ -34,10 +34,16 @@ pub enum BetaSchedule {
 
 impl BetaSchedule {
     /// The linear schedule 1e-4 … 0.02 of Ho et al., measured here in `notes/toy-ddpm.md`.
-    pub const LINEAR: BetaSchedule = BetaSchedule::Linear {
-        beta_start: 1e-4,
-        beta_end: 0.02,
-    };
+    pub const LINEAR: BetaSchedule = BetaSchedule::linear_to(0.02);
+
+    /// [`BetaSchedule::LINEAR`]'s first β with another last one: the one knob that sets how
+    /// much of the data the last step keeps (√ᾱ_T), for a step count far from Ho et al.'s 1000.
+    pub const fn linear_to(beta_end: f64) -> BetaSchedule {
+        BetaSchedule::Linear {
+            beta_start: 1e-4,
+            beta_end,
+        }
+    }
 
     /// The cosine schedule with the constants of Nichol & Dhariwal (s = 0.008, β ≤ 0.999).
     pub const COSINE: BetaSchedule = BetaSchedule::Cosine {

@@ -203,9 +203,10 @@ mod tests {
     }
 
     /// The share of the clean trajectory left in x_T over the paper's 300 steps: the default
-    /// linear schedule keeps a fifth of it, the cosine one none.
+    /// linear schedule keeps a fifth of it, one ending at β = 0.04 a twentieth, the cosine one
+    /// none.
     #[test]
-    fn only_the_cosine_schedule_ends_trajectory_training_in_pure_noise() {
+    fn the_schedule_sets_how_much_trajectory_the_last_step_keeps() {
         let signal_at_t = |kind| {
             let config = config().with_diffusion_steps(300).with_beta_schedule(kind);
             *config
@@ -219,6 +220,8 @@ mod tests {
         assert!(signal_at_t(BetaSchedule::COSINE) < 1e-3);
         let linear = signal_at_t(BetaSchedule::LINEAR);
         assert!((linear - 0.219).abs() < 0.002, "√ᾱ_T = {linear}");
+        let steeper = signal_at_t(BetaSchedule::linear_to(0.04));
+        assert!((steeper - 0.047).abs() < 0.001, "√ᾱ_T = {steeper}");
     }
 
     #[test]
