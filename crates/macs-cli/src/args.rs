@@ -293,7 +293,8 @@ pub struct TrainArgs {
     pub traj_schedule: ScheduleArg,
     /// The last β of TrajDiff's linear schedule (default 0.02, Ho et al.'s). A larger one
     /// leaves less of the trajectory in x_T (0.04: √ᾱ_T = 0.047 at 300 steps) without the
-    /// cosine schedule's shape. Only with `--traj-schedule linear`.
+    /// cosine schedule's shape; trained with 0.04, TrajDiff varied more and followed the mass
+    /// less closely, as with cosine (BENCHMARKS.md). Only with `--traj-schedule linear`.
     #[arg(long)]
     pub traj_beta_end: Option<f64>,
     /// How TrajDiff's residual blocks take the step, mass and action: a gain and an offset

@@ -35,8 +35,9 @@ pub struct TrajDiffConfig {
     /// HandDiff at 150 steps (√ᾱ_T = 0.47) learned to copy its input with it and needed the
     /// cosine schedule (`HandDiffConfig::beta_schedule`); TrajDiff trained with cosine
     /// (√ᾱ_T = 3e-4) varied its trajectories more but followed the mass less closely at every
-    /// training mass, so it does not ship (BENCHMARKS.md). A config that names no schedule is
-    /// refused, not sampled with one it did not learn.
+    /// training mass, so it does not ship, and a linear one to β = 0.04 (√ᾱ_T = 0.047) fell
+    /// between the two on variety and was no closer to the mass (BENCHMARKS.md). A config that
+    /// names no schedule is refused, not sampled with one it did not learn.
     #[config(default = "BetaSchedule::LINEAR")]
     pub beta_schedule: BetaSchedule,
     /// Seed of the initial weights.
