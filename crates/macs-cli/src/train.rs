@@ -195,6 +195,11 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
                     .with_block_conditioning(traj_conditioning)
                     .with_mass_gain(args.traj_mass_gain)
                     .with_beta_schedule(traj_schedule);
+                if let Some(beta_end) = args.traj_beta_end {
+                    config
+                        .schedule()
+                        .with_context(|| format!("--traj-beta-end {beta_end}"))?;
+                }
                 let paper = TrajLossWeights::new();
                 let weights = TrajLossWeights {
                     vel: kept(LossTermArg::Vel, paper.vel),

@@ -117,7 +117,8 @@ fn trains_resumes_and_refuses_what_it_cannot_continue() {
     assert!(!ok && stderr.contains("linear schedule only"), "{stderr}");
     let (ok, _, stderr) = beta_end(&["--traj-beta-end", "1.5", "--restart"]);
     assert!(
-        !ok && stderr.contains("must lie strictly between 0 and 1"),
+        !ok && stderr.starts_with("error: --traj-beta-end 1.5: beta at step")
+            && stderr.contains("must lie strictly between 0 and 1"),
         "{stderr}"
     );
     let (ok, _, stderr) = macs(

@@ -85,7 +85,8 @@ impl TrajDiffConfig {
     ///
     /// # Errors
     ///
-    /// [`DiffusionError::NoSteps`] when `diffusion_steps` is 0.
+    /// [`DiffusionError::NoSteps`] when `diffusion_steps` is 0, and the schedule's own errors
+    /// for a family whose parameters give a β outside (0, 1).
     pub fn schedule(&self) -> Result<NoiseSchedule, DiffusionError> {
         NoiseSchedule::new(self.beta_schedule, self.diffusion_steps)
     }
