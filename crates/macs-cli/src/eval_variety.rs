@@ -488,6 +488,65 @@ pub fn markdown(report: &VarietyReport) -> String {
         );
     }
     text.push('\n');
+    let hands: fn(&VarietyRow) -> Option<&Variety> = |r| r.hands.as_ref();
+    let trajectory: fn(&VarietyRow) -> Option<&Variety> = |r| Some(&r.trajectory);
+    for (what, measured) in [("Hand", hands), ("Trajectory", trajectory)] {
+        text.push_str(&multimodality_by_action(report, what, measured));
+    }
+    text
+}
+
+/// Table 1's multimodality of `what` ("Hand" or "Trajectory") split by action, ground truth's in
+/// feature units and every other row's as a share of it; empty for a report from before the
+/// split was measured.
+fn multimodality_by_action(
+    report: &VarietyReport,
+    what: &str,
+    measured: fn(&VarietyRow) -> Option<&Variety>,
+) -> String {
+    let Some(truth) = report.rows.first().and_then(measured) else {
+        return String::new();
+    };
+    if truth.multimodality_by_action.is_empty() {
+        return String::new();
+    }
+    let actions: Vec<Action> = truth
+        .multimodality_by_action
+        .iter()
+        .map(|a| a.action)
+        .collect();
+    let mut text = format!(
+        "{what} multimodality by action: ground truth's in feature units, the others' as a share \
+         of ground truth's for the same action. The average above can hide an action that has \
+         one mode behind another that overshoots.\n\n| |"
+    );
+    for action in &actions {
+        let _ = write!(text, " {action} |");
+    }
+    text.push_str("\n|---|");
+    text.push_str(&"---|".repeat(actions.len()));
+    text.push('\n');
+    let spread_of = |variety: &Variety, action: Action| {
+        variety
+            .multimodality_by_action
+            .iter()
+            .find(|a| a.action == action)
+            .map(|a| a.multimodality)
+    };
+    for (index, row) in report.rows.iter().enumerate() {
+        let _ = write!(text, "| {} |", row.source);
+        for &action in &actions {
+            let own = measured(row).and_then(|variety| spread_of(variety, action));
+            let cell = match (own, spread_of(truth, action)) {
+                (Some(own), _) if index == 0 => format!("{:.3}", own.mean),
+                (Some(own), Some(gt)) => format!("{:.0} %", 100.0 * own.mean / gt.mean),
+                _ => "–".to_owned(),
+            };
+            let _ = write!(text, " {cell} |");
+        }
+        text.push('\n');
+    }
+    text.push('\n');
     text
 }
 
@@ -639,5 +698,84 @@ mod tests {
                 .into_scalar::<f32>();
             assert!(change < 1e-4, "{input:?}: features differ by {change}");
         }
+    }
+
+    /// Variety whose per-action multimodality is `by_action` (the averages do not matter here).
+    fn variety_of(by_action: &[(Action, f64)]) -> Variety {
+        let spread = |mean| Spread {
+            mean,
+            confidence_95: 0.0,
+        };
+        Variety {
+            diversity: spread(1.0),
+            multimodality: spread(1.0),
+            multimodality_by_action: by_action
+                .iter()
+                .map(|&(action, mean)| macs::core::metrics::ActionSpread {
+                    action,
+                    multimodality: spread(mean),
+                })
+                .collect(),
+        }
+    }
+
+    fn variety_row(
+        source: &'static str,
+        hands: Option<Variety>,
+        trajectory: Variety,
+    ) -> VarietyRow {
+        VarietyRow {
+            source: source.into(),
+            motions: 10,
+            hands,
+            trajectory,
+            hand_action_accuracy_percent: None,
+            trajectory_action_accuracy_percent: 50.0,
+            bone_mean_deviation_mm: None,
+            hand_acc_dist_m_s2: None,
+            throw_opening_cm: None,
+        }
+    }
+
+    #[test]
+    fn multimodality_by_action_gives_ground_truth_in_units_and_the_rest_as_its_share() {
+        let gt = variety_of(&[(Action::Throw, 4.0), (Action::Hold, 2.0)]);
+        let report = VarietyReport {
+            rows: vec![
+                variety_row("GT", Some(gt.clone()), gt),
+                variety_row(
+                    "Ours",
+                    Some(variety_of(&[(Action::Throw, 2.0), (Action::Hold, 2.2)])),
+                    variety_of(&[(Action::Throw, 3.0)]),
+                ),
+                variety_row(
+                    "VAE",
+                    None,
+                    variety_of(&[(Action::Throw, 1.0), (Action::Hold, 0.5)]),
+                ),
+            ],
+            options: DiversityOptions::default(),
+        };
+        let text = markdown(&report);
+        let hands = text.split("Hand multimodality by action").nth(1).unwrap();
+        let (hands, trajectory) = hands
+            .split_once("Trajectory multimodality by action")
+            .unwrap();
+        assert!(hands.contains("| | throw | hold |"), "{hands}");
+        assert!(hands.contains("| GT | 4.000 | 2.000 |"), "{hands}");
+        assert!(hands.contains("| Ours | 50 % | 110 % |"), "{hands}");
+        assert!(hands.contains("| VAE | – | – |"), "{hands}");
+        assert!(trajectory.contains("| Ours | 75 % | – |"), "{trajectory}");
+        assert!(trajectory.contains("| VAE | 25 % | 25 % |"), "{trajectory}");
+
+        // A report from before the split was measured renders without it.
+        let mut old = report;
+        for row in &mut old.rows {
+            row.trajectory.multimodality_by_action.clear();
+            if let Some(hands) = &mut row.hands {
+                hands.multimodality_by_action.clear();
+            }
+        }
+        assert!(!markdown(&old).contains("by action"));
     }
 }

@@ -82,11 +82,25 @@ impl Spread {
 }
 
 /// Diversity and multimodality of one set of motions.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Variety {
     /// Diversity: variation over the whole set.
     pub diversity: Spread,
     /// Multimodality: variation within each action, averaged over the actions.
+    pub multimodality: Spread,
+    /// The same per action, from the same draws, in [`Action::ALL`]'s order (actions with
+    /// fewer than two motions left out): the average can hide one action that has a single
+    /// mode behind another that overshoots. Empty in reports from before it was measured.
+    #[serde(default)]
+    pub multimodality_by_action: Vec<ActionSpread>,
+}
+
+/// One action's multimodality.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ActionSpread {
+    /// The action whose motions were drawn.
+    pub action: Action,
+    /// Their mean pair distance over the repeats.
     pub multimodality: Spread,
 }
 
@@ -109,17 +123,20 @@ pub fn variety(
             what: "the repeats of a diversity draw",
         });
     }
-    let by_action: Vec<Vec<usize>> = Action::ALL
+    let by_action: Vec<(Action, Vec<usize>)> = Action::ALL
         .iter()
         .map(|&action| {
-            (0..actions.len())
+            let members = (0..actions.len())
                 .filter(|&i| actions[i] == action)
-                .collect()
+                .collect();
+            (action, members)
         })
-        .filter(|members: &Vec<usize>| members.len() >= 2)
+        .filter(|(_, members): &(Action, Vec<usize>)| members.len() >= 2)
         .collect();
     let everyone: Vec<usize> = (0..features.len()).collect();
     let (mut diversity, mut multimodality) = (Vec::new(), Vec::new());
+    // One row of draws per action, one column per repeat.
+    let mut per_action_draws = vec![Vec::with_capacity(options.repeats); by_action.len()];
     for repeat in 0..options.repeats as u64 {
         let mut rng = ChaCha8Rng::seed_from_u64(derive_seed(options.seed, &[repeat]));
         diversity.push(mean_pair_distance(
@@ -130,10 +147,13 @@ pub fn variety(
         ));
         let per_action: Vec<f64> = by_action
             .iter()
-            .map(|members| {
+            .map(|(_, members)| {
                 mean_pair_distance(features, members, options.multimodality_pairs, &mut rng)
             })
             .collect();
+        for (draws, &value) in per_action_draws.iter_mut().zip(&per_action) {
+            draws.push(value);
+        }
         if !per_action.is_empty() {
             multimodality.push(per_action.iter().sum::<f64>() / per_action.len() as f64);
         }
@@ -148,6 +168,14 @@ pub fn variety(
         } else {
             Spread::of(&multimodality)
         },
+        multimodality_by_action: by_action
+            .iter()
+            .zip(&per_action_draws)
+            .map(|(&(action, _), draws)| ActionSpread {
+                action,
+                multimodality: Spread::of(draws),
+            })
+            .collect(),
     })
 }
 
@@ -253,6 +281,30 @@ mod tests {
             v.diversity
         );
         assert!(v.diversity.confidence_95 > 0.0);
+    }
+
+    #[test]
+    fn each_action_has_its_own_multimodality_and_the_average_is_theirs() {
+        // Lift's motions alternate between two points 2 apart, so a random pair of them is
+        // 0 or 2 apart with equal odds: mean 1. Hold's sit on one point, and throw has a
+        // single motion, too few to pair: left out.
+        let mut features: Vec<Vec<f32>> = (0..400).map(|i| vec![2.0 * (i % 2) as f32]).collect();
+        let mut actions = vec![Action::Lift; 400];
+        features.extend(std::iter::repeat_n(vec![5.0], 50));
+        actions.extend(std::iter::repeat_n(Action::Hold, 50));
+        features.push(vec![-3.0]);
+        actions.push(Action::Throw);
+        let v = variety(&features, &actions, &options(200)).unwrap();
+        let by_action: Vec<Action> = v.multimodality_by_action.iter().map(|a| a.action).collect();
+        assert_eq!(by_action, [Action::Lift, Action::Hold]);
+        let lift = v.multimodality_by_action[0].multimodality;
+        assert!(
+            (lift.mean - 1.0).abs() < 3.0 * lift.confidence_95 + 0.01,
+            "lift {lift:?}"
+        );
+        assert_eq!(v.multimodality_by_action[1].multimodality.mean, 0.0);
+        let average = (lift.mean + 0.0) / 2.0;
+        assert!((v.multimodality.mean - average).abs() < 1e-12, "{v:?}");
     }
 
     #[test]

@@ -42,7 +42,7 @@ pub use bones::{
 pub use contact::{
     COLLISION_DEPTH_MM, FrameContact, MM_PER_M, TOUCH_DISTANCE_MM, measure_frame, measure_frames,
 };
-pub use diversity::{DiversityOptions, Spread, Variety, variety};
+pub use diversity::{ActionSpread, DiversityOptions, Spread, Variety, variety};
 pub use error::MetricsError;
 pub use mass_probe::heavier_choice_percent;
 pub use mass_trend::{
