@@ -284,17 +284,19 @@ pub struct TrainArgs {
     /// that never let go of a thrown object (BENCHMARKS.md).
     #[arg(long, value_enum, default_value_t = ScheduleArg::Cosine)]
     pub hand_schedule: ScheduleArg,
-    /// TrajDiff's variances β_t over its 300 steps: the linear 1e-4 … 0.02 (the default, the
-    /// shipped TrajDiff's), which keeps 22 % of the trajectory in x_T, or the cosine schedule,
-    /// whose last step is pure noise: trained with it, TrajDiff varied its trajectories more
-    /// but came out further from the held-out clips' accelerations at every mass
+    /// TrajDiff's variances β_t over its 300 steps: the cosine schedule (the default since the
+    /// v9 weights), whose last step is pure noise as sampling's first is, or the linear
+    /// 1e-4 … 0.02 of v6 and before, which keeps 22 % of the trajectory in x_T and varied
+    /// the trajectories less than ground truth. At 12 000 steps cosine followed the mass less
+    /// closely than linear; at 24 000 (v9) it matches it over the five training masses
     /// (BENCHMARKS.md).
-    #[arg(long, value_enum, default_value_t = ScheduleArg::Linear)]
+    #[arg(long, value_enum, default_value_t = ScheduleArg::Cosine)]
     pub traj_schedule: ScheduleArg,
     /// The last β of TrajDiff's linear schedule (default 0.02, Ho et al.'s). A larger one
     /// leaves less of the trajectory in x_T (0.04: √ᾱ_T = 0.047 at 300 steps) without the
-    /// cosine schedule's shape; trained with 0.04, TrajDiff varied more and followed the mass
-    /// less closely, as with cosine (BENCHMARKS.md). Only with `--traj-schedule linear`.
+    /// cosine schedule's shape; trained with 0.04 for 12 000 steps, TrajDiff varied more and
+    /// followed the mass less closely, as cosine did at that length (BENCHMARKS.md). Only
+    /// with `--traj-schedule linear`.
     #[arg(long)]
     pub traj_beta_end: Option<f64>,
     /// How TrajDiff's residual blocks take the step, mass and action: a gain and an offset

@@ -71,7 +71,8 @@ impl Network {
     }
 
     /// The defaults of the network's run, sized so that all four train within two hours on
-    /// the two cores of the reference machine (46 min measured; BENCHMARKS.md).
+    /// the two cores of the reference machine (46 min measured with 12 000 TrajDiff steps,
+    /// and its 24 000 took 64 min alone; BENCHMARKS.md).
     fn defaults(self) -> Defaults {
         match self {
             // A trajectory baseline keeps the 4000 steps TrajDiff had when the shipped ones
@@ -81,10 +82,11 @@ impl Network {
                 ..Network::Traj.defaults()
             },
             Network::Baseline(_, Hands) => Network::Hand.defaults(),
-            // The shipped TrajDiff's steps: at 4000 its loss was still falling and the light
-            // masses' peak accelerations came out a third short (BENCHMARKS.md).
+            // The shipped TrajDiff's steps: the cosine schedule asks more of the network than
+            // the linear one did, and at 12 000 its trajectories still followed the mass less
+            // closely than the linear v6's (BENCHMARKS.md).
             Network::Traj => Defaults {
-                steps: 12_000,
+                steps: 24_000,
                 batch_size: 32,
                 learning_rate: 5e-4,
             },

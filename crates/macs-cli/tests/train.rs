@@ -101,7 +101,8 @@ fn trains_resumes_and_refuses_what_it_cannot_continue() {
     );
 
     // TrajDiff's linear schedule can end at another β; the config records it, and the knob
-    // is refused where it means nothing or gives a β of 1 or more.
+    // is refused where it means nothing (the default cosine schedule, HandDiff) or gives a β
+    // of 1 or more.
     let beta_end = |extra: &[&str]| {
         let mut args: Vec<&str> = "train traj --data data --out runs_beta --batch 2 --steps 1"
             .split(' ')
@@ -109,13 +110,20 @@ fn trains_resumes_and_refuses_what_it_cannot_continue() {
         args.extend(extra);
         macs(dir.path(), &args)
     };
-    let (ok, _, stderr) = beta_end(&["--traj-beta-end", "0.04"]);
+    let (ok, _, stderr) = beta_end(&["--traj-schedule", "linear", "--traj-beta-end", "0.04"]);
     assert!(ok, "{stderr}");
     let config = std::fs::read_to_string(dir.path().join("runs_beta/traj/config.json")).unwrap();
     assert!(config.contains("\"beta_end\": 0.04"), "{config}");
-    let (ok, _, stderr) = beta_end(&["--traj-schedule", "cosine", "--traj-beta-end", "0.04"]);
+    let (ok, _, stderr) = beta_end(&["--traj-beta-end", "0.04", "--restart"]);
     assert!(!ok && stderr.contains("linear schedule only"), "{stderr}");
-    let (ok, _, stderr) = beta_end(&["--traj-beta-end", "1.5", "--restart"]);
+    let linear_to = [
+        "--traj-schedule",
+        "linear",
+        "--traj-beta-end",
+        "1.5",
+        "--restart",
+    ];
+    let (ok, _, stderr) = beta_end(&linear_to);
     assert!(
         !ok && stderr.starts_with("error: --traj-beta-end 1.5: beta at step")
             && stderr.contains("must lie strictly between 0 and 1"),
@@ -130,6 +138,8 @@ fn trains_resumes_and_refuses_what_it_cannot_continue() {
             "data",
             "--out",
             "runs_beta",
+            "--traj-schedule",
+            "linear",
             "--traj-beta-end",
             "0.04",
         ],

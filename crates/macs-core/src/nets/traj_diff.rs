@@ -30,15 +30,15 @@ pub struct TrajDiffConfig {
     /// Diffusion steps T (300 for TrajDiff in the paper, supplementary C).
     #[config(default = 300)]
     pub diffusion_steps: usize,
-    /// The variances β_t over those steps: the linear 1e-4 … 0.02 of Ho et al., the shipped
-    /// TrajDiff's, which over 300 steps leaves √ᾱ_T = 0.22 of the clean trajectory in x_T.
-    /// HandDiff at 150 steps (√ᾱ_T = 0.47) learned to copy its input with it and needed the
-    /// cosine schedule (`HandDiffConfig::beta_schedule`); TrajDiff trained with cosine
-    /// (√ᾱ_T = 3e-4) varied its trajectories more but followed the mass less closely at every
-    /// training mass, so it does not ship, and a linear one to β = 0.04 (√ᾱ_T = 0.047) fell
-    /// between the two on variety and was no closer to the mass (BENCHMARKS.md). A config that
-    /// names no schedule is refused, not sampled with one it did not learn.
-    #[config(default = "BetaSchedule::LINEAR")]
+    /// The variances β_t over those steps: cosine, which ends at √ᾱ_T ≈ 3e-4, so training
+    /// reaches the pure noise that sampling starts from. TrajDiff v6 and before were trained
+    /// with the linear 1e-4 … 0.02 of Ho et al., which over 300 steps leaves √ᾱ_T = 0.22 of
+    /// the clean trajectory in x_T: they varied their trajectories less than ground truth
+    /// (86 %). Cosine fixed that, and at 24 000 steps (v9) also matched the light objects'
+    /// accelerations that at 12 000 it had missed; a linear schedule to β = 0.04
+    /// (√ᾱ_T = 0.047) fell between the two (BENCHMARKS.md). A config that names no schedule is
+    /// refused, not sampled with one it did not learn.
+    #[config(default = "BetaSchedule::COSINE")]
     pub beta_schedule: BetaSchedule,
     /// Seed of the initial weights.
     #[config(default = 0)]
@@ -218,7 +218,7 @@ mod tests {
                 .last()
                 .unwrap()
         };
-        assert_eq!(config().beta_schedule, BetaSchedule::LINEAR);
+        assert_eq!(config().beta_schedule, BetaSchedule::COSINE);
         assert!(signal_at_t(BetaSchedule::COSINE) < 1e-3);
         let linear = signal_at_t(BetaSchedule::LINEAR);
         assert!((linear - 0.219).abs() < 0.002, "√ᾱ_T = {linear}");

@@ -364,12 +364,12 @@ mod tests {
                 .with_diffusion_steps(13),
         );
         assert!(refused(conditioned.clone(), longer).contains("diffusion steps"));
-        let cosine = generator(
+        let linear = generator(
             config()
                 .with_mass_conditioned(false)
-                .with_beta_schedule(BetaSchedule::COSINE),
+                .with_beta_schedule(BetaSchedule::LINEAR),
         );
-        assert!(refused(conditioned.clone(), cosine).contains("β schedule"));
+        assert!(refused(conditioned.clone(), linear).contains("β schedule"));
         let stats = TrajDataStats {
             vertex_scale_m: 0.5,
             ..TrajDataStats::IDENTITY
