@@ -12,7 +12,8 @@
 //! - **Multimodality**: for every action c, draw two sets of S_l =
 //!   [`DiversityOptions::multimodality_pairs`] motions of that action the same way and average
 //!   ‖v_{c,i} − v'_{c,i}‖ over all C · S_l pairs. It measures how much the motions of one action
-//!   vary, i.e. whether a condition produces more than one mode.
+//!   vary, i.e. whether a condition produces more than one mode. Each action's own mean over
+//!   the repeats is kept too ([`Variety::multimodality_by_action`]).
 //!
 //! (The paper's text describes the two the other way round; the formulas above are Guo et al.'s,
 //! which the paper cites and whose numbers it reports: its multimodality is below its diversity.)
