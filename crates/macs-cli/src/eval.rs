@@ -178,7 +178,8 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
                 seed: args.seed,
                 options: diversity_options(args.quick),
             };
-            eval_variety::evaluate(&truth, ours, &settings)
+            let training = load_clips(data, |split| split == Split::Train, "training")?;
+            eval_variety::evaluate((&truth, &training), ours, &settings)
         },
     )?;
     let probe = timed(

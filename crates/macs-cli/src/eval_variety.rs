@@ -227,10 +227,16 @@ pub struct VarietySettings<'a> {
     pub options: DiversityOptions,
 }
 
+/// The row of the clips the networks were trained on, measured like ground truth.
+const TRAINING_ROW: &str = "Training clips";
+
 /// Table 1 for `ours` and for the baselines of `settings.weights` (drawn for the same masses
-/// and actions), against the held-out `truth`.
+/// and actions), against the held-out `truth`. The `training` clips get a row of their own:
+/// they are what a model that reproduced its training data exactly would score, so a gap to
+/// ground truth that they share is the data's (a held-out subject unlike the training ones),
+/// not the generator's.
 pub fn evaluate(
-    truth: &[Clip],
+    (truth, training): (&[Clip], &[Clip]),
     ours: &OurMotions,
     settings: &VarietySettings,
 ) -> anyhow::Result<VarietyReport> {
@@ -238,32 +244,13 @@ pub fn evaluate(
     let judges = settings.judges;
     let frames = truth.first().map_or(120, Clip::frames);
     let radius_m = truth.first().map_or(0.1, Clip::object_radius_m);
-    let truth_refs: Vec<&Clip> = truth.iter().collect();
-    let truth_actions: Vec<Action> = truth.iter().map(Clip::action).collect();
     let fps = truth.first().map_or(30.0, Clip::fps);
-    let (mut truth_bones, mut truth_accelerations) = (BoneLengths::new(), AccelerationPool::new());
-    for clip in truth {
-        truth_bones.add_sequence(clip.keypoints())?;
-        truth_accelerations.add_clip(clip, KeypointFrame::ObjectRelative);
-    }
-    let mut rows = Vec::new();
-    {
-        let (hands, labels) = recognise_clips(&judges.hands, &truth_refs, &device)?;
-        let (trajectory, _) = recognise_clips(&judges.trajectory, &truth_refs, &device)?;
-        let mut truth_row = row(
-            "GT",
-            (Some(hands), trajectory),
-            &truth_actions,
-            labels,
-            &settings.options,
-        )?;
-        let openings = truth
-            .iter()
-            .filter(|clip| clip.action() == Action::Throw)
-            .map(|clip| throw_opening_m(clip.keypoints()))
-            .collect::<anyhow::Result<Vec<f64>>>()?;
-        truth_row.throw_opening_cm = mean_cm(&openings);
-        rows.push(truth_row);
+    let truth_pools = hand_pools(truth)?;
+    let mut rows = vec![captured_row("GT", truth, settings, &device)?];
+    if !training.is_empty() {
+        let mut training_row = captured_row(TRAINING_ROW, training, settings, &device)?;
+        compare_hands(&mut training_row, &hand_pools(training)?, &truth_pools)?;
+        rows.push(training_row);
     }
     let conditions = ours.conditions();
     let actions: Vec<Action> = conditions.iter().filter_map(|r| r.action).collect();
@@ -310,10 +297,7 @@ pub fn evaluate(
                 }
             }
             generated_row.throw_opening_cm = mean_cm(&openings);
-            generated_row.bone_mean_deviation_mm =
-                Some(bones.deviation_from(&truth_bones)?.max_mean_mm);
-            generated_row.hand_acc_dist_m_s2 =
-                Some(accelerations.hand_distance(&truth_accelerations)?);
+            compare_hands(&mut generated_row, &(bones, accelerations), &truth_pools)?;
         }
         rows.push(generated_row);
     }
@@ -321,6 +305,55 @@ pub fn evaluate(
         rows,
         options: settings.options,
     })
+}
+
+/// The bone lengths and object-relative hand accelerations of captured `clips`.
+fn hand_pools(clips: &[Clip]) -> anyhow::Result<(BoneLengths, AccelerationPool)> {
+    let (mut bones, mut accelerations) = (BoneLengths::new(), AccelerationPool::new());
+    for clip in clips {
+        bones.add_sequence(clip.keypoints())?;
+        accelerations.add_clip(clip, KeypointFrame::ObjectRelative);
+    }
+    Ok((bones, accelerations))
+}
+
+/// Fills `row`'s bone and acc. dist columns: its hands' `pools` against ground truth's.
+fn compare_hands(
+    row: &mut VarietyRow,
+    (bones, accelerations): &(BoneLengths, AccelerationPool),
+    (truth_bones, truth_accelerations): &(BoneLengths, AccelerationPool),
+) -> anyhow::Result<()> {
+    row.bone_mean_deviation_mm = Some(bones.deviation_from(truth_bones)?.max_mean_mm);
+    row.hand_acc_dist_m_s2 = Some(accelerations.hand_distance(truth_accelerations)?);
+    Ok(())
+}
+
+/// The row of captured `clips`, seen by the recognisers as they are; the bone and acc. dist
+/// columns are left to the caller, who knows what to compare them with.
+fn captured_row(
+    source: &'static str,
+    clips: &[Clip],
+    settings: &VarietySettings,
+    device: &Device,
+) -> anyhow::Result<VarietyRow> {
+    let refs: Vec<&Clip> = clips.iter().collect();
+    let actions: Vec<Action> = clips.iter().map(Clip::action).collect();
+    let (hands, labels) = recognise_clips(&settings.judges.hands, &refs, device)?;
+    let (trajectory, _) = recognise_clips(&settings.judges.trajectory, &refs, device)?;
+    let mut captured = row(
+        source,
+        (Some(hands), trajectory),
+        &actions,
+        labels,
+        &settings.options,
+    )?;
+    let openings = clips
+        .iter()
+        .filter(|clip| clip.action() == Action::Throw)
+        .map(|clip| throw_opening_m(clip.keypoints()))
+        .collect::<anyhow::Result<Vec<f64>>>()?;
+    captured.throw_opening_cm = mean_cm(&openings);
+    Ok(captured)
 }
 
 fn row(
@@ -426,7 +459,9 @@ pub fn markdown(report: &VarietyReport) -> String {
          (Table 3's measure): diversity that comes from implausible or jittering hands shows \
          there. The throws' opening is how much farther the nearer wrist is from the object \
          over the last tenth of a throw than over its first (`metrics::release`): about 0 for \
-         hands that keep their grip, which every other column lets through.\n",
+         hands that keep their grip, which every other column lets through. The training clips \
+         are measured like ground truth: they are where a model that reproduced its training \
+         data exactly would land, so a gap to GT that they share comes from the data.\n",
         o.diversity_pairs, o.multimodality_pairs, o.repeats
     );
     text.push_str(

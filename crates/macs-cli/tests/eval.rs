@@ -100,7 +100,16 @@ fn a_quick_evaluation_writes_every_table() {
         .iter()
         .map(|r| r["source"].as_str().unwrap())
         .collect();
-    assert_eq!(sources, ["GT", "Ours", "VAE", "VAE-GAN"]);
+    assert_eq!(sources, ["GT", "Training clips", "Ours", "VAE", "VAE-GAN"]);
+    // Ground truth is the reference of the bone and jitter columns; the training clips, like
+    // every generator, are measured against it.
+    for column in ["bone_mean_deviation_mm", "hand_acc_dist_m_s2"] {
+        assert!(variety[0][column].is_null(), "{}", variety[0]);
+        for row in &variety[1..] {
+            let value = row[column].as_f64().unwrap();
+            assert!(value.is_finite() && value >= 0.0, "{column}: {row}");
+        }
+    }
     for row in variety {
         assert!(row["trajectory"]["diversity"]["mean"].as_f64().unwrap() > 0.0);
         // Every source here has hands, so each says how far they fall behind its throws.
