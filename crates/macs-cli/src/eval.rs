@@ -178,7 +178,17 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
                 seed: args.seed,
                 options: diversity_options(args.quick),
             };
-            let training = load_clips(data, |split| split == Split::Train, "training")?;
+            // The training clips at the held-out masses only, so that both see the same masses.
+            let at_held_out_mass = |clip: Clip| masses.contains(&clip.mass_kg()).then_some(clip);
+            let training: Vec<Clip> = load_clips_as(
+                data,
+                |split| split == Split::Train,
+                "training",
+                at_held_out_mass,
+            )?
+            .into_iter()
+            .flatten()
+            .collect();
             eval_variety::evaluate((&truth, &training), ours, &settings)
         },
     )?;
