@@ -81,7 +81,12 @@ impl Network {
                 steps: 4000,
                 ..Network::Traj.defaults()
             },
-            Network::Baseline(_, Hands) => Network::Hand.defaults(),
+            // A hand baseline keeps the 1500 steps HandDiff had when the shipped ones were
+            // trained (assets/weights/).
+            Network::Baseline(_, Hands) => Defaults {
+                steps: 1500,
+                ..Network::Hand.defaults()
+            },
             // The shipped TrajDiff's steps: the cosine schedule asks more of the network than
             // the linear one did, and at 12 000 its trajectories still followed the mass less
             // closely than the linear v6's (BENCHMARKS.md).
@@ -90,10 +95,10 @@ impl Network {
                 batch_size: 32,
                 learning_rate: 5e-4,
             },
-            // The shipped HandDiff's steps, so that every default is a shipped network's
-            // setting (assets/weights/README.md).
+            // The shipped HandDiff's steps (v6): at v5's 1500 its hands shook almost twice as
+            // much (held-out hand acc. dist 0.70 against 0.40 m/s²; BENCHMARKS.md).
             Network::Hand => Defaults {
-                steps: 1500,
+                steps: 3000,
                 batch_size: 32,
                 learning_rate: 5e-4,
             },
