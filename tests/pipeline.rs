@@ -137,16 +137,14 @@ fn every_action_at_a_light_and_a_heavy_mass_is_finite_in_contact_and_mass_ordere
         peak[heavy] += motion.object_motion().unwrap().peak_held_acceleration_m_s2;
     }
     // The evaluation issue's Table 2 targets: no frame deeper than 5 mm in 97.84 % of them
-    // (the paper's own row), a mean deepest penetration of at most 0.05 mm (the paper: 0.041).
-    // They hold for the full evaluation's 510 clips pooled over five masses (0.036 mm,
-    // docs/results.md), not at its lightest mass alone (0.10 mm at 0.175 kg; HandDiff v5's
-    // hands 0.06). So the heavy clips here are held to the target itself (they measure
-    // 0.022 mm, the evaluation's 4.9 kg 0.02), and the light ones (0.18 mm) to a tenth of the
-    // 2.6 mm deep that the paper's fit weights leave the hands (docs/fitting.md).
-    for (tally, most_mm) in plausibility.iter().zip([0.26, 0.05]) {
+    // (the paper's own row), a mean deepest penetration of at most 0.05 mm (the paper: 0.041),
+    // held at each end of the mass range on its own: light objects move fast, and their
+    // hands are the ones one solve of the fit left inside (FitConfig::non_penetrating).
+    for (tally, mass_kg) in plausibility.iter().zip(masses) {
         let plausibility = tally.report().unwrap();
+        eprintln!("{mass_kg} kg: {plausibility:?}");
         assert!(
-            plausibility.m_col_percent >= 97.84 && plausibility.m_dist_mm <= most_mm,
+            plausibility.m_col_percent >= 97.84 && plausibility.m_dist_mm <= 0.05,
             "{plausibility:?}"
         );
     }

@@ -155,8 +155,10 @@ pub fn markdown(rows: &[PlausibilityRow]) -> String {
          The paper's value follows each of ours in brackets. Our m_dist is the mean of each \
          frame's deepest penetration (see `macs_core::metrics::plausibility`). Ours is the \
          pipeline's fit, whose L_col is stiffer than the paper's and aims 2 mm outside the \
-         surface (`FitConfig::non_penetrating`); the second row fits the same keypoints with \
-         the paper's weights as they are, and the ablations switch one term of ours off.\n\n\
+         surface, and which solves any hand still deeper than 0.05 mm again with L_col \
+         stiffer still (`FitConfig::non_penetrating`); the second row fits the same keypoints \
+         with the paper's weights as they are, and the ablations switch one term of ours off \
+         (without L_col there is nothing left to stiffen).\n\n\
          | method | clips | m_col % ↑ | m_dist mm ↓ | m_touch % ↓ |\n|---|---|---|---|---|\n",
     );
     for row in rows {

@@ -65,12 +65,13 @@ pub struct FitConfig {
     /// deeper than this is solved again from its solution with λ_col ten times larger and a
     /// collision margin of at least [`PUSH_OUT_MARGIN_MM`], up to three times, and the
     /// shallower result kept. `None` (the default): the paper's fit alone. Off by default
-    /// because it costs: on generated keypoints most frames penetrate a little, and each round
-    /// is another full solve (docs/fitting.md has the figures).
+    /// because after the paper's fit most frames of generated keypoints penetrate a little,
+    /// and each round is another full solve; after [`FitConfig::non_penetrating`]'s stiffer,
+    /// offset L_col few do (docs/fitting.md has the figures).
     pub penetration_tolerance_mm: Option<f64>,
     /// Clearance L_col asks of every vertex, in mm: vertices inside the object or closer to
     /// its surface than this are pulled to the surface moved this far out. 0 (the default) is
-    /// the paper's Eq. 18. The push-out's rounds use [`PUSH_OUT_MARGIN_MM`].
+    /// the paper's Eq. 18. The push-out's rounds use at least [`PUSH_OUT_MARGIN_MM`].
     pub collision_margin_mm: f64,
 }
 
@@ -82,6 +83,10 @@ pub struct FitConfig {
 /// 0.000 mm with 1 mm). Aiming a millimetre out puts that balance outside the object;
 /// requested contacts still pull to the surface itself, and settle between the two.
 pub const PUSH_OUT_MARGIN_MM: f64 = 1.0;
+
+/// The deepest penetration (mm) that [`FitConfig::pushed_out`] and
+/// [`FitConfig::non_penetrating`] let a hand keep: the paper's m_dist of 0.041 mm rounded up.
+pub const PUSH_OUT_TOLERANCE_MM: f64 = 0.05;
 
 impl Default for FitConfig {
     /// The fit as the paper describes it: Eq. 15 with its weights.
@@ -103,18 +108,22 @@ impl Default for FitConfig {
 impl FitConfig {
     /// The fit for generated keypoints, which the pipeline runs: Eq. 15 with L_col twenty
     /// times as stiff (λ_col 16) and aimed at the surface moved 2 mm out
-    /// ([`FitConfig::collision_margin_mm`]), in one solve per frame.
+    /// ([`FitConfig::collision_margin_mm`]), and the push-out's extra rounds
+    /// ([`FitConfig::penetration_tolerance_mm`]) for the few hands that one solve leaves
+    /// deeper than [`PUSH_OUT_TOLERANCE_MM`].
     ///
     /// HandDiff's keypoints sink a hand a few millimetres into the object, and with the
     /// paper's weights in our millimetre units the squared penalty leaves it where the
     /// keypoints' pull balances it: on the shipped cascade, a mean deepest penetration of
     /// 2.6 mm a frame (the paper reports 0.041 mm). Aimed past the surface, the stiffer
-    /// penalty's balance lies just outside it: 0.008 mm, for 0.3 mm more keypoint error and
-    /// requested contacts 1.7 mm farther from the surface (still well inside the 5 mm that
-    /// counts as touching), at about a fifth more fitting time, where
-    /// [`FitConfig::pushed_out`] takes five to six times the paper's (generated clips,
-    /// docs/fitting.md). The synthetic capture keeps the paper's fit: its choreographed
-    /// keypoints lie on the surface.
+    /// penalty's balance lies just outside it, with requested contacts about 1.9 mm farther
+    /// from the surface (still well inside the 5 mm that counts as touching). One solve
+    /// leaves a few hands of fast, light clips still inside, where the frame's budget of cost
+    /// evaluations runs out first (0.18 mm a frame at 0.175 kg); the rounds, each with a fresh
+    /// budget, take those out for a tenth more fitting time, where the paper's fit pushed out
+    /// ([`FitConfig::pushed_out`]) takes several times its own (generated clips,
+    /// docs/fitting.md). A wider margin would do it by moving every contact farther off. The
+    /// synthetic capture keeps the paper's fit: its choreographed keypoints lie on the surface.
     pub fn non_penetrating() -> Self {
         let paper = Self::default();
         Self {
@@ -123,15 +132,16 @@ impl FitConfig {
                 ..paper.weights
             },
             collision_margin_mm: 2.0,
+            penetration_tolerance_mm: Some(PUSH_OUT_TOLERANCE_MM),
             ..paper
         }
     }
 
-    /// The paper's fit, then pushed out of the object to within 0.05 mm — the paper's m_dist
-    /// of 0.041 mm rounded up ([`FitConfig::penetration_tolerance_mm`]).
+    /// The paper's fit, then pushed out of the object to within [`PUSH_OUT_TOLERANCE_MM`]
+    /// ([`FitConfig::penetration_tolerance_mm`]).
     pub fn pushed_out() -> Self {
         Self {
-            penetration_tolerance_mm: Some(0.05),
+            penetration_tolerance_mm: Some(PUSH_OUT_TOLERANCE_MM),
             ..Self::default()
         }
     }

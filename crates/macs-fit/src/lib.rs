@@ -15,7 +15,7 @@ mod normal_equations;
 mod sequence;
 mod smoothing;
 
-pub use config::{FitConfig, FitWeights, PUSH_OUT_MARGIN_MM};
+pub use config::{FitConfig, FitWeights, PUSH_OUT_MARGIN_MM, PUSH_OUT_TOLERANCE_MM};
 pub use error::FitError;
 pub use frame::{FrameDiagnostics, FrameProblem, PlacedObject, initial_params};
 pub use normal_equations::{NormalEquations, ParamMatrix, ParamVector};

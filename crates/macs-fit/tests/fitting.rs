@@ -423,11 +423,59 @@ fn the_non_penetrating_fit_rests_a_sunk_hand_on_the_ball_in_one_solve() {
         worst * 1e3
     );
     assert!(diagnostics.keypoint_error_mm < 10.0, "{diagnostics:?}");
-    // One solve, not the push-out's extra rounds.
+    // One solve leaves this hand out already, so none of the push-out's extra rounds run.
     assert!(
         diagnostics.iterations < pushed[0].diagnostics[1].iterations,
         "{diagnostics:?}"
     );
+}
+
+/// A warm-started frame whose budget of cost evaluations runs out with the hand still inside
+/// the object, as happens in fast, light generated clips: the pipeline's fit solves it again
+/// with a fresh budget until it is out. Here the ball rises 8 mm into a hand that rested
+/// 2.5 mm above it, while the keypoints stay put, and the warm budget is cut to two
+/// evaluations so that one solve cannot get out.
+#[test]
+fn the_non_penetrating_fit_pushes_out_a_hand_that_one_solve_leaves_inside() {
+    let scene = build_palm_on_sphere(0.0025);
+    let mut targets = scene.targets.clone();
+    let rested = targets.object_poses[0];
+    targets.keypoints.push(targets.keypoints[0]);
+    targets
+        .contact_probabilities
+        .push(targets.contact_probabilities[0].clone());
+    targets.object_poses.push(RigidTransform {
+        translation: rested.translation + DVec3::Z * 0.008,
+        ..rested
+    });
+    let tight = FitConfig {
+        max_iterations: 2,
+        ..FitConfig::non_penetrating()
+    };
+    let fit = |config: FitConfig| {
+        fit_sequence(&scene.hands, Some(&scene.ball), &targets, &config).unwrap()[1].diagnostics[1]
+    };
+    let one_solve = fit(FitConfig {
+        penetration_tolerance_mm: None,
+        ..tight
+    });
+    let pushed = fit(tight);
+    eprintln!("one solve {one_solve:?}; pushed out {pushed:?}");
+    let tolerance_mm = FitConfig::non_penetrating()
+        .penetration_tolerance_mm
+        .unwrap();
+    assert!(
+        one_solve.max_penetration_mm > 1.0,
+        "the premise: one solve of two evaluations leaves the hand {:.3} mm deep",
+        one_solve.max_penetration_mm
+    );
+    assert!(pushed.max_penetration_mm <= tolerance_mm, "{pushed:?}");
+    // Out, yet still resting on the ball where the keypoints put it.
+    assert!(
+        pushed.contact_distance_mm < 1e3 * CONTACT_DISTANCE_M,
+        "{pushed:?}"
+    );
+    assert!(pushed.keypoint_error_mm < 10.0, "{pushed:?}");
 }
 
 #[test]
