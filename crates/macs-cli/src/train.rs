@@ -81,12 +81,10 @@ impl Network {
                 steps: 4000,
                 ..Network::Traj.defaults()
             },
-            // A hand baseline keeps the 1500 steps HandDiff had when the shipped ones were
-            // trained (assets/weights/).
-            Network::Baseline(_, Hands) => Defaults {
-                steps: 1500,
-                ..Network::Hand.defaults()
-            },
+            // A hand baseline trains as long as HandDiff, the model it stands in for: at the
+            // 1500 steps of HandDiff v5 it would be compared with a model given twice its
+            // training.
+            Network::Baseline(_, Hands) => Network::Hand.defaults(),
             // The shipped TrajDiff's steps: the cosine schedule asks more of the network than
             // the linear one did, and at 12 000 its trajectories still followed the mass less
             // closely than the linear v6's (BENCHMARKS.md).
