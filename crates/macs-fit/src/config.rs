@@ -116,7 +116,7 @@ impl FitConfig {
     /// paper's weights in our millimetre units the squared penalty leaves it where the
     /// keypoints' pull balances it: on the shipped cascade, a mean deepest penetration of
     /// 2.6 mm a frame (the paper reports 0.041 mm). Aimed past the surface, the stiffer
-    /// penalty's balance lies just outside it, with requested contacts about 1.9 mm farther
+    /// penalty's balance lies just outside it, with requested contacts about 1.8 mm farther
     /// from the surface (still well inside the 5 mm that counts as touching). One solve
     /// leaves a few hands of fast, light clips still inside, where the frame's budget of cost
     /// evaluations runs out first (0.18 mm a frame at 0.175 kg); the rounds, each with a fresh
