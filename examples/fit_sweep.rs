@@ -2,7 +2,8 @@
 //! 4.9 kg, every action, DDPM), and the same keypoints are fitted once per setting of L_col.
 //! Each setting prints a Markdown row: m_col, m_dist (pooled and at 0.175 kg), m_touch, the
 //! mean keypoint error, the mean distance of the requested contacts to the surface, and the
-//! fitting time per clip (wall time times the threads).
+//! fit's mean wall time per clip (`StageTimings::fit_s`: ConNet, which `Pipeline::complete`
+//! runs again for every setting, is left out; the clips are fitted in parallel, one per core).
 //!
 //! `cargo run --release --example fit_sweep -- SEEDS COLLISION:MARGIN_MM[:TOLERANCE_MM] ...`
 //!
@@ -64,14 +65,11 @@ fn main() -> Result<(), Error> {
     println!("|---|---|---|---|---|---|---|---|");
     for fit in settings {
         let refit = pipeline.clone().with_fit(fit);
-        let started = Instant::now();
         let fitted: Vec<Motion> = drawn
             .par_iter()
             .map(|m| refit.complete(&m.request, m.object_poses.clone(), m.keypoints.clone()))
             .collect::<Result<_, _>>()?;
-        let threads = rayon::current_num_threads() as f64;
-        let cpu_s_per_clip = threads * started.elapsed().as_secs_f64() / fitted.len() as f64;
-        println!("{}", row(&fit, &fitted, cpu_s_per_clip)?);
+        println!("{}", row(&fit, &fitted)?);
     }
     Ok(())
 }
@@ -101,7 +99,7 @@ fn setting(text: &str) -> Result<FitConfig, Error> {
 }
 
 /// One Markdown row of the sweep for the clips fitted with `fit`.
-fn row(fit: &FitConfig, fitted: &[Motion], cpu_s_per_clip: f64) -> Result<String, Error> {
+fn row(fit: &FitConfig, fitted: &[Motion]) -> Result<String, Error> {
     let mut pooled = PlausibilityTally::new();
     let mut lightest = PlausibilityTally::new();
     let (mut keypoint_mm, mut hands) = (0.0, 0usize);
@@ -137,6 +135,6 @@ fn row(fit: &FitConfig, fitted: &[Motion], cpu_s_per_clip: f64) -> Result<String
         pooled.m_touch_percent.unwrap_or(f64::NAN),
         keypoint_mm / hands.max(1) as f64,
         contact_mm / touching_hands.max(1) as f64,
-        cpu_s_per_clip,
+        fitted.iter().map(|m| m.timings.fit_s).sum::<f64>() / fitted.len() as f64,
     ))
 }
