@@ -21,7 +21,7 @@ pub enum PipelineError {
     },
     /// A mass far outside anything the networks can be asked about.
     #[error(
-        "{mass_kg} kg is outside the {}–{} kg that can be synthesized (the capture spans 0.175–4.9 kg; is the unit kilograms?)",
+        "{mass_kg} kg is outside the {}–{} kg that can be synthesized (the networks were trained on 0.05–5.5 kg; is the unit kilograms?)",
         crate::ACCEPTED_MASS_KG.start(),
         crate::ACCEPTED_MASS_KG.end()
     )]

@@ -1,7 +1,7 @@
 //! MACS: mass-conditioned 3D hand and object motion synthesis.
 //!
 //! This is the facade a game or tool depends on. It re-exports the model crate
-//! ([`core`]: rotations, the articulated hand, object geometry and queries) and the fitting
+//! ([`core`]: the hand, the objects, diffusion, the networks and the metrics) and the fitting
 //! crate ([`fit`]), and chains them: [`Pipeline`] runs the cascade TrajDiff (or RatioNet on a
 //! drawn path) → HandDiff → ConNet → fit for a [`Request`] and returns a [`Motion`];
 //! [`export`] writes it for other tools; [`weights`] holds the trained networks it ships with.

@@ -34,7 +34,8 @@ pub struct Motion {
     /// The fitted hands per frame: parameters, skinned vertices (temporally smoothed for
     /// objects other than the training sphere, as the paper does), diagnostics.
     pub hands: Vec<FittedFrame>,
-    /// What the caller should know about this result (e.g. a mass outside the trained range).
+    /// What the caller should know about this result (e.g. a mass outside
+    /// [`TRUSTED_MASS_KG`](crate::TRUSTED_MASS_KG)).
     pub warnings: Vec<String>,
     /// Wall-clock seconds each stage took (not part of the result proper: exports leave it out).
     pub timings: StageTimings,

@@ -22,7 +22,9 @@ use crate::{Motion, PipelineError, Request, SamplerChoice, Stage, StageTimings, 
 /// Frame rate of every clip: the capture's, which all four networks were trained at.
 pub const FPS: f64 = 30.0;
 
-/// Masses outside this range (kg) are extrapolation: the capture spans 0.175–4.9 kg.
+/// Masses outside this range (kg) get a warning: the shipped TrajDiff and HandDiff were trained
+/// on 0.05–5.5 kg (ConNet and RatioNet on the capture's five masses, 0.175–4.9 kg), and
+/// `macs eval`'s mass sweep checks that the motion still slows with mass up to 10 kg.
 pub const TRUSTED_MASS_KG: std::ops::RangeInclusive<f64> = 0.05..=10.0;
 
 /// Masses outside this range (kg) are refused: ten times beyond [`TRUSTED_MASS_KG`] on either
@@ -295,7 +297,7 @@ impl Pipeline {
     }
 
     /// The request's object, after the mass checks every synthesis makes, and the warnings
-    /// they leave (a mass outside the trained range).
+    /// they leave (a mass outside [`TRUSTED_MASS_KG`]).
     fn checked_object(&self, request: &Request) -> Result<(Object, Vec<String>), PipelineError> {
         let mut warnings = Vec::new();
         let mass_kg = request.mass_kg;
@@ -307,7 +309,7 @@ impl Pipeline {
         }
         if !TRUSTED_MASS_KG.contains(&mass_kg) {
             warnings.push(format!(
-                "{mass_kg} kg is outside the trained range [{}, {}] kg: the motion is an extrapolation",
+                "{mass_kg} kg is outside the [{}, {}] kg the networks were trained and checked on: the motion is an extrapolation",
                 TRUSTED_MASS_KG.start(),
                 TRUSTED_MASS_KG.end()
             ));

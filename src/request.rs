@@ -15,8 +15,8 @@ use crate::error::PipelineError;
 /// on the same machine and backend.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Request {
-    /// Object mass in kilograms: finite and positive; the networks were trained on
-    /// 0.175–4.9 kg, and outside [0.05, 10] kg the result is an extrapolation (see
+    /// Object mass in kilograms: finite and positive; TrajDiff and HandDiff were trained on
+    /// 0.05–5.5 kg, and outside [0.05, 10] kg the result is an extrapolation (see
     /// [`Motion::warnings`](crate::Motion::warnings)).
     pub mass_kg: f64,
     /// What the hands do with the object.

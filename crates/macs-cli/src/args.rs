@@ -41,7 +41,7 @@ pub enum Command {
     macs generate --mass 0.2 --action move --trajectory path.csv --out move.npz\n  \
     macs generate --mass 5 --action pass --count 1000 --shard 3/8 --out data/ --format npz")]
 pub struct GenerateArgs {
-    /// Object mass in kilograms (trained on 0.175–4.9; outside 0.05–10 a warning).
+    /// Object mass in kilograms (trained on 0.05–5.5; outside 0.05–10 a warning).
     #[arg(long)]
     pub mass: f64,
     /// throw, pass, lift, move, circle or hold.

@@ -10,14 +10,15 @@ use macs::core::data::Clip;
 use macs::core::glam::DVec3;
 use macs::core::hand::HandRegion;
 use macs::core::metrics::{
-    AccelerationPool, BoneLengths, KeypointFrame, ObjectMotion, PlausibilityTally, RegionContacts,
-    counts_for_touch,
+    AccelerationPool, BoneLengths, KeypointFrame, PlausibilityTally, RegionContacts,
+    counts_for_touch, object_centres,
 };
 use ndarray::Array3;
 use serde::{Deserialize, Serialize};
 
 use crate::eval_hand_terms::object_relative;
 use crate::eval_motions::OurMotions;
+use crate::eval_traj::mean_peaks;
 
 /// One training mass of the cascade table.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -114,13 +115,16 @@ fn row(
     let (mut truth_acc, mut our_acc) = (AccelerationPool::new(), AccelerationPool::new());
     let (mut truth_regions, mut our_regions) =
         (RegionContacts::default(), RegionContacts::default());
-    let (mut truth_peak, mut our_peak) = (0.0, 0.0);
+    let mut our_peak = 0.0;
     for clip in truth {
         truth_bones.add_sequence(clip.keypoints())?;
         truth_acc.add_clip(clip, KeypointFrame::ObjectRelative);
         truth_regions = truth_regions + RegionContacts::of_clip(clip, regions)?;
-        truth_peak += ObjectMotion::of_clip(clip).peak_held_acceleration_m_s2;
     }
+    // Over all frames, flight included, as Table 4 measures both: a motion has no flight flags.
+    let truth_tracks: Vec<Vec<DVec3>> = truth.iter().map(|clip| object_centres(clip)).collect();
+    let fps = truth.first().map_or(macs::FPS, |clip| clip.fps());
+    let truth_peak = mean_peaks(&truth_tracks, fps)?.peak_held_acceleration_m_s2;
     let mut tally = PlausibilityTally::new();
     for motion in motions {
         let relative = object_relative_keypoints(motion);
@@ -143,7 +147,7 @@ fn row(
         hand_acc_dist_m_s2: our_acc.hand_distance(&truth_acc)?,
         truth_palm_share: truth_regions.palm_share(),
         generated_palm_share: our_regions.palm_share(),
-        truth_peak_acceleration_m_s2: truth_peak / truth.len().max(1) as f64,
+        truth_peak_acceleration_m_s2: truth_peak,
         generated_peak_acceleration_m_s2: our_peak / motions.len().max(1) as f64,
         m_col_percent: plausibility.m_col_percent,
         m_dist_mm: plausibility.m_dist_mm,

@@ -75,15 +75,9 @@ impl Network {
     /// and its 24 000 took 64 min alone; BENCHMARKS.md).
     fn defaults(self) -> Defaults {
         match self {
-            // A trajectory baseline keeps the 4000 steps TrajDiff had when the shipped ones
-            // were trained: at those the pair already took 3.6 hours here (assets/weights/).
-            Network::Baseline(_, Trajectory) => Defaults {
-                steps: 4000,
-                ..Network::Traj.defaults()
-            },
-            // A hand baseline trains as long as HandDiff, the model it stands in for: at the
-            // 1500 steps of HandDiff v5 it would be compared with a model given twice its
-            // training.
+            // A baseline trains as long as the diffusion model it stands in for: one given a
+            // sixth of TrajDiff's steps, or half of HandDiff's, says little about either.
+            Network::Baseline(_, Trajectory) => Network::Traj.defaults(),
             Network::Baseline(_, Hands) => Network::Hand.defaults(),
             // The shipped TrajDiff's steps: the cosine schedule asks more of the network than
             // the linear one did, and at 12 000 its trajectories still followed the mass less

@@ -1,9 +1,10 @@
 //! The MACS model: rotations, the articulated hand, object geometry and nearest-point queries,
-//! and (in later layers) diffusion and the networks.
+//! the clips and their batches, diffusion, the four networks and their training, the metrics,
+//! and the exports.
 //!
 //! Everything here is deterministic and free of global state. Geometry is `f64` so that analytic
 //! Jacobians and exact nearest-point queries can be checked to tight tolerances; the networks
-//! will work in `f32`.
+//! work in `f32`.
 #![warn(missing_docs)]
 
 pub mod action;

@@ -3,8 +3,8 @@
 //! λ_data·L_data + λ_touch·L_touch + λ_col·L_col + λ_prior·L_prior, with nearest points
 //! re-queried through the object's BVH at every iteration.
 //!
-//! The synthetic capture, which produces the training data by fitting hands to choreographed
-//! targets, will live beside it.
+//! The synthetic capture ([`capture`]), which produces the training data by fitting hands to
+//! choreographed targets, lives beside it.
 #![warn(missing_docs)]
 
 pub mod capture;

@@ -1,5 +1,6 @@
 //! The mass slider: a log scale over the masses the pipeline accepts without a warning, with the
-//! capture's five masses marked and everything outside them labelled as extrapolation.
+//! masses the shipped TrajDiff and HandDiff were trained at marked and everything beyond them
+//! labelled as extrapolation.
 //!
 //! The slider is logarithmic because mass acts multiplicatively on motion (the networks see
 //! log₁₀ of it, see `macs_core::diffusion::condition`): 0.2 → 0.4 kg changes a lift about as much
@@ -9,24 +10,28 @@ use std::ops::RangeInclusive;
 
 use egui::{Color32, Pos2, Rect, Response, Sense, Stroke, StrokeKind, Ui, Vec2};
 use macs::TRUSTED_MASS_KG;
-use macs::fit::capture::TRAINING_MASSES_KG;
+use macs::fit::capture::{GAP_MASSES_KG, TRAINING_MASSES_KG};
 
 /// The masses the slider spans, kg.
 pub const SLIDER_RANGE_KG: RangeInclusive<f64> = TRUSTED_MASS_KG;
 
-/// The masses the capture covers, kg: the lightest and heaviest training masses.
-pub fn captured_range_kg() -> RangeInclusive<f64> {
-    let lightest = TRAINING_MASSES_KG
-        .iter()
-        .copied()
-        .fold(f64::INFINITY, f64::min);
-    let heaviest = TRAINING_MASSES_KG.iter().copied().fold(0.0, f64::max);
+/// Every mass the shipped TrajDiff and HandDiff were trained at, kg: the capture's five (the
+/// held-out clips' masses too) and the six it adds for training alone. ConNet and RatioNet saw
+/// the five only, but the motion on screen is the two diffusion models'.
+fn trained_masses_kg() -> impl Iterator<Item = f64> {
+    TRAINING_MASSES_KG.into_iter().chain(GAP_MASSES_KG)
+}
+
+/// The lightest to the heaviest of [`trained_masses_kg`].
+pub fn trained_range_kg() -> RangeInclusive<f64> {
+    let lightest = trained_masses_kg().fold(f64::INFINITY, f64::min);
+    let heaviest = trained_masses_kg().fold(0.0, f64::max);
     lightest..=heaviest
 }
 
-/// Whether the networks never saw a mass this light or heavy.
+/// Whether the motion networks never saw a mass this light or heavy.
 pub fn is_extrapolation(mass_kg: f64) -> bool {
-    !captured_range_kg().contains(&mass_kg)
+    !trained_range_kg().contains(&mass_kg)
 }
 
 /// Where `mass_kg` sits on the slider, 0 (lightest) … 1 (heaviest); masses outside the range
@@ -50,8 +55,8 @@ fn round_significant(x: f64, digits: i32) -> f64 {
     (x * scale).round() / scale
 }
 
-/// A horizontal log-scale mass slider with the training masses as ticks and the extrapolation
-/// zones tinted. Changes `mass_kg` while dragged or clicked; the response's `changed()` says
+/// A horizontal log-scale mass slider with the training masses as ticks (the capture's five
+/// long, the training-only ones short) and the extrapolation zones tinted. Changes `mass_kg` while dragged or clicked; the response's `changed()` says
 /// when.
 pub fn mass_slider(ui: &mut Ui, mass_kg: &mut f64) -> Response {
     let width = ui.available_width().max(120.0);
@@ -73,22 +78,26 @@ pub fn mass_slider(ui: &mut Ui, mass_kg: &mut f64) -> Response {
     let painter = ui.painter();
     let visuals = ui.visuals();
     painter.rect_filled(rail, 3.0, visuals.extreme_bg_color);
-    let captured = captured_range_kg();
+    let trained = trained_range_kg();
     let zone = Color32::from_rgba_unmultiplied(220, 140, 40, 70);
     for (a, b) in [
-        (*SLIDER_RANGE_KG.start(), *captured.start()),
-        (*captured.end(), *SLIDER_RANGE_KG.end()),
+        (*SLIDER_RANGE_KG.start(), *trained.start()),
+        (*trained.end(), *SLIDER_RANGE_KG.end()),
     ] {
         let r = Rect::from_x_y_ranges(x_at(a)..=x_at(b), rail.y_range());
         painter.rect_filled(r, 0.0, zone);
     }
     let tick = Stroke::new(1.5, visuals.text_color());
-    for mass in TRAINING_MASSES_KG {
+    let ticks = TRAINING_MASSES_KG
+        .map(|mass| (mass, 6.0))
+        .into_iter()
+        .chain(GAP_MASSES_KG.map(|mass| (mass, 11.0)));
+    for (mass, above_bottom) in ticks {
         let x = x_at(mass);
         painter.line_segment(
             [
                 Pos2::new(x, rail.bottom()),
-                Pos2::new(x, rect.bottom() - 6.0),
+                Pos2::new(x, rect.bottom() - above_bottom),
             ],
             tick,
         );
@@ -106,7 +115,17 @@ pub fn mass_slider(ui: &mut Ui, mass_kg: &mut f64) -> Response {
         visuals.widgets.noninteractive.bg_stroke,
         StrokeKind::Outside,
     );
-    response.on_hover_text("log scale; ticks: the capture's masses 0.175, 2, 3.6, 3.9, 4.9 kg")
+    response.on_hover_text(format!(
+        "log scale; long ticks: the capture's masses {} kg; short ticks: the masses it adds for \
+         training, {} kg; tinted: beyond every mass the motion networks were trained at",
+        mass_list(&TRAINING_MASSES_KG),
+        mass_list(&GAP_MASSES_KG),
+    ))
+}
+
+fn mass_list(masses_kg: &[f64]) -> String {
+    let masses: Vec<String> = masses_kg.iter().map(f64::to_string).collect();
+    masses.join(", ")
 }
 
 #[cfg(test)]
@@ -156,11 +175,13 @@ mod tests {
     }
 
     #[test]
-    fn extrapolation_is_outside_the_captured_masses() {
-        assert!(is_extrapolation(0.1));
-        assert!(is_extrapolation(5.0));
-        assert!(!is_extrapolation(0.175));
-        assert!(!is_extrapolation(2.5));
-        assert!(!is_extrapolation(4.9));
+    fn extrapolation_is_beyond_every_training_mass() {
+        // 0.1 and 5 kg lie between training masses (0.05 and 0.175, 4.9 and 5.5 kg).
+        for mass in [0.05, 0.1, 0.175, 2.5, 4.9, 5.0, 5.5] {
+            assert!(!is_extrapolation(mass), "{mass} kg");
+        }
+        for mass in [0.049, 5.6, 10.0] {
+            assert!(is_extrapolation(mass), "{mass} kg");
+        }
     }
 }

@@ -4,15 +4,15 @@
 //!
 //! # Why log₁₀ of the mass
 //!
-//! The feature is (ln m − ln 1 kg)/ln 10 = log₁₀(m / 1 kg), not an affine map of the training
-//! range 0.175–4.9 kg:
+//! The feature is (ln m − ln 1 kg)/ln 10 = log₁₀(m / 1 kg), not an affine map of the paper's
+//! training range 0.175–4.9 kg:
 //! - The effect of mass on motion is multiplicative (a tenfold heavier object is lifted slower
 //!   by a similar factor whatever the base), so equal mass ratios should be equal steps.
 //! - It does not depend on the dataset: adding a mass to the training set would shift a
 //!   range-based normalisation and silently invalidate every trained model's input; log₁₀ is a
 //!   fixed contract. The offset and scale a range-based map would add are one affine layer,
 //!   which the network's first layer learns anyway.
-//! - The training range lands on −0.757 … 0.690, already unit scale and about centred, and the
+//! - That range lands on −0.757 … 0.690, already unit scale and about centred, and the
 //!   map is smooth and monotone beyond it: 0.05 kg is −1.30 and 10 kg is 1.0, a short and
 //!   even extrapolation on both sides rather than the saturation a squashing map would give.
 
