@@ -56,8 +56,8 @@ fn round_significant(x: f64, digits: i32) -> f64 {
 }
 
 /// A horizontal log-scale mass slider with the training masses as ticks (the capture's five
-/// long, the training-only ones short) and the extrapolation zones tinted. Changes `mass_kg` while dragged or clicked; the response's `changed()` says
-/// when.
+/// long, the training-only ones short) and the extrapolation zones tinted. Changes `mass_kg`
+/// while dragged or clicked; the response's `changed()` says when.
 pub fn mass_slider(ui: &mut Ui, mass_kg: &mut f64) -> Response {
     let width = ui.available_width().max(120.0);
     let (rect, mut response) =
