@@ -21,9 +21,11 @@ pub enum PipelineError {
     },
     /// A mass far outside anything the networks can be asked about.
     #[error(
-        "{mass_kg} kg is outside the {}–{} kg that can be synthesized (the networks were trained on 0.05–5.5 kg; is the unit kilograms?)",
+        "{mass_kg} kg is outside the {}–{} kg that can be synthesized (the networks were trained on {}–{} kg; is the unit kilograms?)",
         crate::ACCEPTED_MASS_KG.start(),
-        crate::ACCEPTED_MASS_KG.end()
+        crate::ACCEPTED_MASS_KG.end(),
+        crate::weights::TRAINED_MASS_KG.start(),
+        crate::weights::TRAINED_MASS_KG.end()
     )]
     MassOutOfRange {
         /// The requested mass.

@@ -23,8 +23,8 @@ use crate::{Motion, PipelineError, Request, SamplerChoice, Stage, StageTimings, 
 pub const FPS: f64 = 30.0;
 
 /// Masses outside this range (kg) get a warning: the shipped TrajDiff and HandDiff were trained
-/// on 0.05–5.5 kg (ConNet and RatioNet on the capture's five masses, 0.175–4.9 kg), and
-/// `macs eval`'s mass sweep checks that the motion still slows with mass up to 10 kg.
+/// on [`weights::TRAINED_MASS_KG`], and `macs eval`'s mass sweep checks that the motion still
+/// slows with mass up to 10 kg.
 pub const TRUSTED_MASS_KG: std::ops::RangeInclusive<f64> = 0.05..=10.0;
 
 /// Masses outside this range (kg) are refused: ten times beyond [`TRUSTED_MASS_KG`] on either

@@ -40,6 +40,11 @@ const RATIO: NetworkFiles = shipped!("ratio");
 /// mutated file with its valid partner).
 pub const FILES: [NetworkFiles; 5] = [TRAJ, HAND, CONTACT, RATIO, TRAJ_NO_MASS];
 
+/// The masses (kg) the shipped TrajDiff and HandDiff were trained at span: the default
+/// capture's five and the six it adds for training alone (assets/weights/README.md). ConNet
+/// and RatioNet saw the five alone, 0.175–4.9 kg.
+pub const TRAINED_MASS_KG: std::ops::RangeInclusive<f64> = 0.05..=5.5;
+
 /// How far the shipped TrajDiff follows the mass beyond its own prediction, guided by the
 /// shipped mass-free TrajDiff (see [`Guided`](macs_core::diffusion::Guided)).
 ///
@@ -111,4 +116,19 @@ pub fn contact_predictor(device: &Device) -> Result<ContactPredictor, NetError> 
 /// [`NetError`] if the embedded files do not load.
 pub fn hand_generator(device: &Device) -> Result<HandGenerator, NetError> {
     HandGenerator::load(HAND.config_json, HAND.weights, device)
+}
+
+#[cfg(test)]
+mod tests {
+    use macs_fit::capture::{GAP_MASSES_KG, TRAINING_MASSES_KG};
+
+    use super::TRAINED_MASS_KG;
+
+    #[test]
+    fn the_trained_range_spans_the_default_capture() {
+        let masses = || TRAINING_MASSES_KG.into_iter().chain(GAP_MASSES_KG);
+        let lightest = masses().fold(f64::INFINITY, f64::min);
+        let heaviest = masses().fold(0.0, f64::max);
+        assert_eq!(TRAINED_MASS_KG, lightest..=heaviest);
+    }
 }

@@ -121,9 +121,9 @@ impl FitConfig {
     /// leaves a few hands of fast, light clips still inside, where the frame's budget of cost
     /// evaluations runs out first (0.18 mm a frame at 0.175 kg); the rounds, each with a fresh
     /// budget, take those out at no fitting time that shows above the noise, where the
-    /// paper's fit pushed out ([`FitConfig::pushed_out`]) takes several times its own (generated clips,
-    /// docs/fitting.md). A wider margin moves every contact farther off and still leaves some
-    /// hands inside. The synthetic capture keeps the paper's fit: its choreographed keypoints
+    /// paper's fit pushed out ([`FitConfig::pushed_out`]) takes several times its own
+    /// (generated clips, docs/fitting.md). A wider margin moves every contact farther off and
+    /// still leaves some hands inside. The synthetic capture keeps the paper's fit: its choreographed keypoints
     /// lie on the surface.
     pub fn non_penetrating() -> Self {
         let paper = Self::default();

@@ -13,7 +13,7 @@ use crate::automation::Script;
 use crate::camera::OrbitCamera;
 use crate::draw_path::{DrawPlane, PathDrawing};
 use crate::jobs::{Generator, Observer, Progress, Slot};
-use crate::mass_scale::{is_extrapolation, mass_slider, trained_range_kg};
+use crate::mass_scale::{is_extrapolation, mass_slider};
 use crate::render::ViewFrame;
 use crate::scene::{ClipGeometry, Geometry, Overlays, drawn_path};
 use crate::settings::{DEFAULT_COMPARE_MASS_KG, ObjectChoice, Settings, format_mass};
@@ -631,7 +631,7 @@ fn mass_readout(ui: &mut Ui, mass_kg: f64) {
     ui.horizontal(|ui| {
         ui.label(format!("{} kg", format_mass(mass_kg)));
         if is_extrapolation(mass_kg) {
-            let trained = trained_range_kg();
+            let trained = macs::weights::TRAINED_MASS_KG;
             ui.colored_label(Color32::from_rgb(230, 150, 40), "extrapolation")
                 .on_hover_text(format!(
                     "outside the {}–{} kg the motion networks were trained on",

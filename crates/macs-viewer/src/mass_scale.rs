@@ -11,27 +11,15 @@ use std::ops::RangeInclusive;
 use egui::{Color32, Pos2, Rect, Response, Sense, Stroke, StrokeKind, Ui, Vec2};
 use macs::TRUSTED_MASS_KG;
 use macs::fit::capture::{GAP_MASSES_KG, TRAINING_MASSES_KG};
+use macs::weights::TRAINED_MASS_KG;
 
 /// The masses the slider spans, kg.
 pub const SLIDER_RANGE_KG: RangeInclusive<f64> = TRUSTED_MASS_KG;
 
-/// Every mass the shipped TrajDiff and HandDiff were trained at, kg: the capture's five (the
-/// held-out clips' masses too) and the six it adds for training alone. ConNet and RatioNet saw
-/// the five only, but the motion on screen is the two diffusion models'.
-fn trained_masses_kg() -> impl Iterator<Item = f64> {
-    TRAINING_MASSES_KG.into_iter().chain(GAP_MASSES_KG)
-}
-
-/// The lightest to the heaviest of [`trained_masses_kg`].
-pub fn trained_range_kg() -> RangeInclusive<f64> {
-    let lightest = trained_masses_kg().fold(f64::INFINITY, f64::min);
-    let heaviest = trained_masses_kg().fold(0.0, f64::max);
-    lightest..=heaviest
-}
-
-/// Whether the motion networks never saw a mass this light or heavy.
+/// Whether the motion networks never saw a mass this light or heavy. ConNet and RatioNet saw
+/// a narrower range, but the motion on screen is TrajDiff's and HandDiff's.
 pub fn is_extrapolation(mass_kg: f64) -> bool {
-    !trained_range_kg().contains(&mass_kg)
+    !TRAINED_MASS_KG.contains(&mass_kg)
 }
 
 /// Where `mass_kg` sits on the slider, 0 (lightest) … 1 (heaviest); masses outside the range
@@ -78,7 +66,7 @@ pub fn mass_slider(ui: &mut Ui, mass_kg: &mut f64) -> Response {
     let painter = ui.painter();
     let visuals = ui.visuals();
     painter.rect_filled(rail, 3.0, visuals.extreme_bg_color);
-    let trained = trained_range_kg();
+    let trained = TRAINED_MASS_KG;
     let zone = Color32::from_rgba_unmultiplied(220, 140, 40, 70);
     for (a, b) in [
         (*SLIDER_RANGE_KG.start(), *trained.start()),
