@@ -292,7 +292,7 @@ fn diversity_options(quick: bool) -> DiversityOptions {
 fn markdown(report: &Report) -> String {
     let mut text = format!(
         "# Evaluation against held-out ground truth\n\nData `{}`, networks `{}` (missing ones are \
-         the shipped), {} samples per mass and action, seed {}, sampler {:?}{}.\n",
+         the shipped), {} samples per mass and action, seed {}, sampler: {}{}.\n",
         report.data,
         report.weights,
         report.samples_per_condition,

@@ -1,4 +1,4 @@
-//! The report's verdict: the evaluation issue's targets for the shipped model, checked against
+//! The report's verdict: the evaluation's targets for the shipped model, checked against
 //! the tables just measured, so that a report says by itself which targets it meets and which
 //! it misses (`## Targets`, first in the report).
 //!
@@ -314,7 +314,7 @@ pub fn markdown(targets: &[Target]) -> String {
     }
     let met = targets.iter().filter(|t| t.met).count();
     let mut text = format!(
-        "\n## Targets\n\nThe evaluation issue's targets for the shipped model, checked against \
+        "\n## Targets\n\nWhat the shipped model should reach on held-out data, checked against \
          the tables below: {met} of {} met.\n\n| target | measured | |\n|---|---|---|\n",
         targets.len()
     );

@@ -1,12 +1,14 @@
 //! [`Sampler`]: the choice between the two reverse processes, so a model's inference settings
 //! can name one and serialise it.
 
+use std::fmt;
+
 use burn::tensor::{Device, Tensor};
 use serde::{Deserialize, Serialize};
 
 use super::{
-    DdimOptions, DdpmOptions, DiffusionError, NoisePredictor, NoiseSchedule, sample_ddim,
-    sample_ddpm,
+    DdimOptions, DdpmOptions, DdpmVariance, DiffusionError, NoisePredictor, NoiseSchedule,
+    sample_ddim, sample_ddpm,
 };
 
 /// How to draw samples from a trained noise predictor.
@@ -56,5 +58,62 @@ impl Sampler {
             Sampler::Ddpm(_) => steps,
             Sampler::Ddim(options) => options.sampling_steps.min(steps),
         }
+    }
+}
+
+/// How a report or a log names the sampler: the settings that change its samples, in the
+/// paper's symbols rather than Rust's field names.
+impl fmt::Display for Sampler {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let clip = match self {
+            Sampler::Ddpm(options) => {
+                let variance = match options.variance {
+                    DdpmVariance::Beta => "β",
+                    DdpmVariance::Posterior => "β̃",
+                };
+                write!(f, "DDPM over all T steps, σ² = {variance}")?;
+                options.clip_x0
+            }
+            Sampler::Ddim(options) => {
+                write!(
+                    f,
+                    "DDIM, {} steps, η = {}",
+                    options.sampling_steps, options.eta
+                )?;
+                options.clip_x0
+            }
+        };
+        match clip {
+            Some(range) => write!(f, ", x̂₀ clipped to [{}, {}]", range.min(), range.max()),
+            None => Ok(()),
+        }
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::diffusion::ClipRange;
+
+    #[test]
+    fn display_names_the_settings_that_change_samples() {
+        assert_eq!(
+            Sampler::default().to_string(),
+            "DDPM over all T steps, σ² = β̃"
+        );
+        let ddpm = Sampler::Ddpm(DdpmOptions {
+            variance: DdpmVariance::Beta,
+            clip_x0: Some(ClipRange::symmetric(2.5).unwrap()),
+        });
+        assert_eq!(
+            ddpm.to_string(),
+            "DDPM over all T steps, σ² = β, x̂₀ clipped to [-2.5, 2.5]"
+        );
+        let ddim = Sampler::Ddim(DdimOptions {
+            eta: 0.5,
+            ..DdimOptions::default()
+        });
+        assert_eq!(ddim.to_string(), "DDIM, 30 steps, η = 0.5");
     }
 }
