@@ -257,6 +257,52 @@ mod tests {
         }
     }
 
+    /// The shipped `vaegan_traj` was resumed from checkpoints; its weights README promises the
+    /// command's bytes all the same. The VAE-GAN is the one trainer whose checkpoint carries two
+    /// networks' moments in one Adam, so it is checked here rather than trusted to the loop's
+    /// own test on TrajDiff.
+    #[test]
+    fn a_resumed_vae_gan_repeats_the_uninterrupted_run_bit_for_bit() {
+        use crate::training::{LossLog, RunSettings, train};
+
+        let device = Device::flex().autodiff();
+        let root = tempfile::tempdir().unwrap();
+        let (straight, resumed) = (root.path().join("a"), root.path().join("b"));
+        let training = BaselineTraining::new(
+            tiny(BaselineKind::VaeGan, BaselineTarget::Trajectory),
+            tiny_hand_clips(4, 16),
+        )
+        .unwrap();
+        let mut settings = RunSettings::new(6, 2, 5);
+        settings.learning_rate.warmup_steps = 2;
+        train(&training, &settings, &straight, false, &device, &mut |_| {}).unwrap();
+        let first = RunSettings {
+            stop_at_step: Some(3),
+            ..settings.clone()
+        };
+        let part = train(&training, &first, &resumed, false, &device, &mut |_| {}).unwrap();
+        assert!(!part.finished);
+        let rest = train(&training, &settings, &resumed, false, &device, &mut |_| {}).unwrap();
+        assert_eq!((rest.resumed_from, rest.finished), (Some(3), true));
+        // The log's losses, not its bytes: each row also records the wall-clock seconds.
+        let losses = |dir: &std::path::Path| {
+            let log = LossLog::read(&dir.join("losses.csv")).unwrap();
+            log.rows()
+                .iter()
+                .map(|row| row.losses.clone())
+                .collect::<Vec<_>>()
+        };
+        let curve = losses(&straight);
+        assert_eq!(curve.len(), 6);
+        assert!(
+            curve.iter().all(|row| row[4] != 0.0),
+            "the discriminator trained: {curve:?}"
+        );
+        assert_eq!(losses(&resumed), curve);
+        let weights = |dir: &std::path::Path| std::fs::read(dir.join("weights.bpk")).unwrap();
+        assert!(weights(&resumed) == weights(&straight));
+    }
+
     #[test]
     fn the_vae_and_the_vae_gan_learn_their_batch() {
         let device = Device::flex().autodiff();
