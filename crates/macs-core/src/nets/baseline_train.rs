@@ -257,10 +257,10 @@ mod tests {
         }
     }
 
-    /// The shipped `vaegan_traj` was resumed from checkpoints; its weights README promises the
-    /// command's bytes all the same. The VAE-GAN is the one trainer whose checkpoint carries two
-    /// networks' moments in one Adam, so it is checked here rather than trusted to the loop's
-    /// own test on TrajDiff.
+    /// The shipped `vaegan_traj` was trained across resumes, and the weights README still
+    /// promises that its command gives the same bytes. The VAE-GAN is the one trainer whose
+    /// checkpoint carries two networks' moments in one Adam, so it is checked here rather than
+    /// trusted to the loop's own test on TrajDiff.
     #[test]
     fn a_resumed_vae_gan_repeats_the_uninterrupted_run_bit_for_bit() {
         use crate::training::{LossLog, RunSettings, train};
