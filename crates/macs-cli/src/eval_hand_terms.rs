@@ -59,7 +59,7 @@ pub fn evaluate(
     (seed, sampler): (u64, Sampler),
 ) -> anyhow::Result<HandTerms> {
     let device = Device::flex();
-    let fps = truth.first().map_or(30.0, Clip::fps);
+    let fps = truth.first().map_or(macs::FPS, Clip::fps);
     let conditions = ours.conditions();
     let tracks = ours.tracks();
     let truth_pool = |mass: Option<f64>| {

@@ -73,7 +73,7 @@ pub fn evaluate(
 ) -> anyhow::Result<(Vec<TrajRow>, Vec<AccelerationPools>)> {
     let device = Device::flex();
     let frames = truth.first().map_or(120, Clip::frames);
-    let fps = truth.first().map_or(30.0, Clip::fps);
+    let fps = truth.first().map_or(macs::FPS, Clip::fps);
     let requests = ours.conditions();
     let centres = |poses: &[RigidTransform]| -> Vec<DVec3> {
         poses.iter().map(|pose| pose.translation).collect()

@@ -244,7 +244,7 @@ pub fn evaluate(
     let judges = settings.judges;
     let frames = truth.first().map_or(120, Clip::frames);
     let radius_m = truth.first().map_or(0.1, Clip::object_radius_m);
-    let fps = truth.first().map_or(30.0, Clip::fps);
+    let fps = truth.first().map_or(macs::FPS, Clip::fps);
     let truth_pools = hand_pools(truth)?;
     let mut rows = vec![captured_row("GT", truth, settings, &device)?];
     if !training.is_empty() {

@@ -123,8 +123,8 @@ impl FitConfig {
     /// budget, take those out at no fitting time that shows above the noise, where the
     /// paper's fit pushed out ([`FitConfig::pushed_out`]) takes several times its own
     /// (generated clips, docs/fitting.md). A wider margin moves every contact farther off and
-    /// still leaves some hands inside. The synthetic capture keeps the paper's fit: its choreographed keypoints
-    /// lie on the surface.
+    /// still leaves some hands inside. The synthetic capture keeps the paper's fit: its
+    /// choreographed keypoints lie on the surface.
     pub fn non_penetrating() -> Self {
         let paper = Self::default();
         Self {
