@@ -99,6 +99,15 @@ fn trains_resumes_and_refuses_what_it_cannot_continue() {
         !ok && stderr.contains("--baseline-width applies to"),
         "{stderr}"
     );
+    // A width no network can be built with is an error naming the reason, not a panic, and
+    // leaves no files.
+    let odd_width = "train vaegan-traj --data data --out runs_odd --steps 1 --baseline-width 30";
+    let (ok, _, stderr) = macs(dir.path(), &odd_width.split(' ').collect::<Vec<_>>());
+    assert!(
+        !ok && stderr.starts_with("error: ") && stderr.contains("do not divide 30 channels"),
+        "{stderr}"
+    );
+    assert!(!dir.path().join("runs_odd").exists());
 
     // TrajDiff's linear schedule can end at another β; the config records it, and the knob
     // is refused where it means nothing (the default cosine schedule, HandDiff) or gives a β

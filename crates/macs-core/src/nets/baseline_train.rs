@@ -22,7 +22,6 @@ use burn::optim::{GradientsParams, ModuleOptimizer};
 use burn::tensor::{Device, Tensor};
 
 use super::readback::scalars;
-use super::weights::config_json;
 use super::{
     Baseline, BaselineConfig, BaselineTarget, HandDataStats, HandLossWeights, NetError, Posterior,
     Trainable, TrajDataStats, TrajLossWeights, hand_batch, hand_loss, traj_loss, trajectory_batch,
@@ -58,11 +57,6 @@ impl BaselineTraining {
             ..config
         };
         Ok(Self { config, clips })
-    }
-
-    /// The config the model is trained with, statistics included.
-    pub fn config(&self) -> &BaselineConfig {
-        &self.config
     }
 
     fn batch(&self, indices: &[usize], device: &Device) -> Result<Batch, NetError> {
@@ -118,6 +112,7 @@ fn softplus(x: Tensor<1>) -> Tensor<1> {
 
 impl Trainable for BaselineTraining {
     type Model = Baseline;
+    type Config = BaselineConfig;
 
     fn name(&self) -> &'static str {
         use super::BaselineKind::{Vae, VaeGan};
@@ -144,8 +139,9 @@ impl Trainable for BaselineTraining {
         self.clips.len()
     }
 
-    fn config_json(&self) -> Result<String, NetError> {
-        config_json(&self.config)
+    /// The config the model is trained with, statistics included.
+    fn config(&self) -> &BaselineConfig {
+        &self.config
     }
 
     fn init(&self, device: &Device) -> Baseline {

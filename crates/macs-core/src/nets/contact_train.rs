@@ -9,7 +9,6 @@ use burn::tensor::Device;
 
 use super::contact_data::check_vertex_counts;
 use super::readback::scalars;
-use super::weights::config_json;
 use super::{
     ConNet, ConNetConfig, ContactBatch, ContactDataStats, ContactScores, NetError, Trainable,
     contact_batch, contact_bce, contact_positive_weight, contact_scores, positive_fraction,
@@ -87,11 +86,6 @@ impl ContactTraining {
         })
     }
 
-    /// The config the model is trained with, statistics and weight included.
-    pub fn config(&self) -> &ConNetConfig {
-        &self.config
-    }
-
     /// The share of the training labels that are contacts, which set the positive weight.
     pub fn positive_fraction(&self) -> f64 {
         self.positive_fraction
@@ -100,6 +94,7 @@ impl ContactTraining {
 
 impl Trainable for ContactTraining {
     type Model = ConNet;
+    type Config = ConNetConfig;
 
     fn name(&self) -> &'static str {
         "contact"
@@ -113,8 +108,9 @@ impl Trainable for ContactTraining {
         self.clips.len()
     }
 
-    fn config_json(&self) -> Result<String, NetError> {
-        config_json(&self.config)
+    /// The config the model is trained with, statistics and weight included.
+    fn config(&self) -> &ConNetConfig {
+        &self.config
     }
 
     fn init(&self, device: &Device) -> ConNet {

@@ -7,7 +7,6 @@ use burn::tensor::{Device, Tensor};
 
 use super::backward_parts::backward_in_parts;
 use super::batch_parts::items;
-use super::weights::config_json;
 use super::{
     HandBatch, HandDataStats, HandDiff, HandDiffConfig, HandLoss, HandLossValues, HandLossWeights,
     NetError, Trainable, TrajDataStats, hand_batch, hand_loss,
@@ -143,15 +142,11 @@ impl HandTraining {
             clips,
         })
     }
-
-    /// The config the model is trained with, statistics included.
-    pub fn config(&self) -> &HandDiffConfig {
-        &self.config
-    }
 }
 
 impl Trainable for HandTraining {
     type Model = HandDiff;
+    type Config = HandDiffConfig;
 
     fn name(&self) -> &'static str {
         "hand"
@@ -165,8 +160,9 @@ impl Trainable for HandTraining {
         self.clips.len()
     }
 
-    fn config_json(&self) -> Result<String, NetError> {
-        config_json(&self.config)
+    /// The config the model is trained with, statistics included.
+    fn config(&self) -> &HandDiffConfig {
+        &self.config
     }
 
     fn init(&self, device: &Device) -> HandDiff {
@@ -302,7 +298,7 @@ mod tests {
             HandDataStats::from_clips(&clips).unwrap()
         );
         assert_eq!(training.examples(), 3);
-        let json = training.config_json().unwrap();
+        let json = super::super::config_json(training.config()).unwrap();
         let back: HandDiffConfig = serde_json::from_str(&json).unwrap();
         assert_eq!(back.traj_stats, training.config().traj_stats);
 

@@ -116,3 +116,4 @@ pub use weights::{
     MAX_DIFFUSION_STEPS, MAX_DIFFUSION_WIDTH, NetworkConfig, half_precision_weights, load_weights,
     parse_config,
 };
+pub(crate) use weights::{check_config, config_json};

@@ -8,7 +8,6 @@
 use burn::optim::{GradientsParams, ModuleOptimizer};
 use burn::tensor::Device;
 
-use super::weights::config_json;
 use super::{
     NetError, RatioBatch, RatioExample, RatioLossValues, RatioNet, RatioNetConfig, Trainable,
     ratio_batch, ratio_example, ratio_loss,
@@ -82,11 +81,6 @@ impl RatioTraining {
         })
     }
 
-    /// The config the model is trained with.
-    pub fn config(&self) -> &RatioNetConfig {
-        &self.config
-    }
-
     /// How many of the clips were left out for moving less than [`MIN_RATIO_PATH_M`](super::MIN_RATIO_PATH_M).
     pub fn skipped(&self) -> usize {
         self.skipped
@@ -95,6 +89,7 @@ impl RatioTraining {
 
 impl Trainable for RatioTraining {
     type Model = RatioNet;
+    type Config = RatioNetConfig;
 
     fn name(&self) -> &'static str {
         "ratio"
@@ -108,8 +103,9 @@ impl Trainable for RatioTraining {
         self.examples.len()
     }
 
-    fn config_json(&self) -> Result<String, NetError> {
-        config_json(&self.config)
+    /// The config the model is trained with.
+    fn config(&self) -> &RatioNetConfig {
+        &self.config
     }
 
     fn init(&self, device: &Device) -> RatioNet {

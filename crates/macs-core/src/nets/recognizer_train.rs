@@ -13,7 +13,6 @@ use burn::tensor::{Device, Tensor};
 
 use super::contact_data::keypoint_batch;
 use super::readback::{floats, scalars};
-use super::weights::config_json;
 use super::{
     ContactDataStats, NetError, Recognition, Recognizer, RecognizerConfig, Trainable,
     trajectory_batch,
@@ -137,15 +136,11 @@ impl RecognizerTraining {
         };
         Ok(Self { config, clips })
     }
-
-    /// The config the model is trained with, statistics included.
-    pub fn config(&self) -> &RecognizerConfig {
-        &self.config
-    }
 }
 
 impl Trainable for RecognizerTraining {
     type Model = Recognizer;
+    type Config = RecognizerConfig;
 
     fn name(&self) -> &'static str {
         self.config.input.network_name()
@@ -159,8 +154,9 @@ impl Trainable for RecognizerTraining {
         self.clips.len()
     }
 
-    fn config_json(&self) -> Result<String, NetError> {
-        config_json(&self.config)
+    /// The config the model is trained with, statistics included.
+    fn config(&self) -> &RecognizerConfig {
+        &self.config
     }
 
     fn init(&self, device: &Device) -> Recognizer {

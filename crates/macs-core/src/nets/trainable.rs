@@ -9,14 +9,18 @@
 use burn::module::Module;
 use burn::optim::ModuleOptimizer;
 use burn::tensor::Device;
+use serde::Serialize;
 
-use super::NetError;
+use super::{NetError, NetworkConfig};
 use crate::diffusion::NoiseSource;
 
 /// One network's training: its examples, how to build the model, and one optimiser step.
 pub trait Trainable {
     /// The network (built on an autodiff device while training).
     type Model: Module;
+
+    /// What defines the model besides its weights.
+    type Config: NetworkConfig + Serialize;
 
     /// Short name, used for the output folder and in messages (`"traj"`, `"hand"` …).
     fn name(&self) -> &'static str;
@@ -28,13 +32,12 @@ pub trait Trainable {
     /// How many training examples there are; batches are lists of indices below this.
     fn examples(&self) -> usize;
 
-    /// Everything that defines the model besides its weights, as JSON: written beside the
-    /// weights, and compared when a run resumes so a checkpoint never continues another model.
-    ///
-    /// # Errors
-    ///
-    /// [`NetError::Config`] when the config cannot be serialised.
-    fn config_json(&self) -> Result<String, NetError>;
+    /// The config the model is trained with. The loop checks it before building a model (so
+    /// training refuses, with loading's words, any config loading would refuse, instead of
+    /// panicking in a layer's constructor or failing hours later), writes it beside the
+    /// weights as JSON, and compares that JSON when a run resumes, so a checkpoint never
+    /// continues another model.
+    fn config(&self) -> &Self::Config;
 
     /// The model with its seeded initial weights, on `device`.
     fn init(&self, device: &Device) -> Self::Model;

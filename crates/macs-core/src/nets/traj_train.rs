@@ -7,7 +7,6 @@ use burn::tensor::Device;
 
 use super::backward_parts::backward_in_parts;
 use super::batch_parts::items;
-use super::weights::{check_config, config_json};
 use super::{
     NetError, Trainable, TrajBatch, TrajDataStats, TrajDiff, TrajDiffConfig, TrajLossValues,
     TrajLossWeights, traj_loss, trajectory_batch,
@@ -98,9 +97,8 @@ impl TrajTraining {
     ///
     /// # Errors
     ///
-    /// [`NetError::EmptyBatch`] for no clips, [`NetError::Config`] for sizes or a mass gain
-    /// no model can be loaded with, [`NetError::Diffusion`] for a config with no diffusion
-    /// steps.
+    /// [`NetError::EmptyBatch`] for no clips, [`NetError::Diffusion`] for a config with no
+    /// diffusion steps. Sizes no model can be built with are the training loop's to refuse.
     pub fn new(
         config: TrajDiffConfig,
         weights: TrajLossWeights,
@@ -110,8 +108,6 @@ impl TrajTraining {
             stats: TrajDataStats::from_clips(&clips)?,
             ..config
         };
-        // A config that loading would refuse is refused before hours of training.
-        check_config(&config, "traj")?;
         let schedule = config.schedule()?;
         Ok(Self {
             config,
@@ -120,15 +116,11 @@ impl TrajTraining {
             clips,
         })
     }
-
-    /// The config the model is trained with, statistics included.
-    pub fn config(&self) -> &TrajDiffConfig {
-        &self.config
-    }
 }
 
 impl Trainable for TrajTraining {
     type Model = TrajDiff;
+    type Config = TrajDiffConfig;
 
     fn name(&self) -> &'static str {
         "traj"
@@ -150,8 +142,9 @@ impl Trainable for TrajTraining {
         self.clips.len()
     }
 
-    fn config_json(&self) -> Result<String, NetError> {
-        config_json(&self.config)
+    /// The config the model is trained with, statistics included.
+    fn config(&self) -> &TrajDiffConfig {
+        &self.config
     }
 
     fn init(&self, device: &Device) -> TrajDiff {

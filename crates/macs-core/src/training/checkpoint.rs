@@ -25,9 +25,9 @@ pub struct Checkpoint {
     pub step: usize,
     /// Training seconds spent up to the checkpoint, over all calls.
     pub seconds: f64,
-    /// The model config the checkpoint was made with ([`Trainable::config_json`]).
+    /// The model config the checkpoint was made with ([`Trainable::config`], as JSON).
     ///
-    /// [`Trainable::config_json`]: crate::nets::Trainable::config_json
+    /// [`Trainable::config`]: crate::nets::Trainable::config
     pub config_json: String,
     /// The run settings it was made with.
     pub settings: RunSettings,

@@ -14,7 +14,7 @@
 //!
 //! | file | what |
 //! |---|---|
-//! | `config.json` | the model config ([`Trainable::config_json`]) |
+//! | `config.json` | the model config ([`Trainable::config`], as JSON) |
 //! | `weights.bpk` | the trained weights (Burn record, no autodiff state), written at the end: the
 //! exponential moving average of the weights unless the settings turn it off |
 //! | `losses.csv` | one row per step: step, learning rate, seconds, then each loss part |
@@ -22,7 +22,7 @@
 //! | `checkpoint/` | model and optimiser state of the last checkpoint, for `resume` |
 //!
 //! [`Trainable`]: crate::nets::Trainable
-//! [`Trainable::config_json`]: crate::nets::Trainable::config_json
+//! [`Trainable::config`]: crate::nets::Trainable::config
 
 mod checkpoint;
 mod ema;

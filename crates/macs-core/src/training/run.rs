@@ -17,7 +17,7 @@ use super::loss_log::LossRow;
 use super::{BatchOrder, Checkpoint, LossLog, RunSettings, TrainError};
 use crate::diffusion::NoiseSource;
 use crate::export::{WriteError, write_atomic};
-use crate::nets::{NetError, Trainable};
+use crate::nets::{NetError, Trainable, check_config, config_json};
 use crate::seed::derive_seed;
 
 /// Tag that separates each step's noise draws from the data order.
@@ -72,7 +72,8 @@ pub struct RunSummary {
 ///
 /// # Errors
 ///
-/// [`TrainError::BadSettings`] / [`TrainError::NoExamples`] before anything is written;
+/// [`TrainError::BadSettings`] / [`TrainError::NoExamples`], or a [`NetError::Config`] for a
+/// config no network can be built with, before anything is written;
 /// [`TrainError::Mismatch`] for a checkpoint of another model or run;
 /// [`TrainError::Write`] when `weights.bpk` exists without a checkpoint and `restart` is not
 /// given; [`TrainError::Step`] when a step fails or its loss is not finite (the last
@@ -89,8 +90,9 @@ pub fn train<T: Trainable>(
     if task.examples() == 0 {
         return Err(TrainError::NoExamples { model: task.name() });
     }
+    check_config(task.config(), task.name())?;
+    let config_json = config_json(task.config())?;
     fs::create_dir_all(out_dir).map_err(io_error(out_dir))?;
-    let config_json = task.config_json()?;
     let checkpoint_dir = Checkpoint::dir(out_dir);
     if restart && checkpoint_dir.exists() {
         fs::remove_dir_all(&checkpoint_dir).map_err(io_error(&checkpoint_dir))?;
@@ -411,6 +413,43 @@ mod tests {
                 ..
             })
         ));
+    }
+
+    /// Every network's constructor asserts what Burn asserts (`--baseline-width 30` used to
+    /// panic in a GroupNorm of 8 groups); the loop refuses such a config with loading's words
+    /// and writes nothing, whichever network it is.
+    #[test]
+    fn a_config_no_network_can_be_built_with_is_refused_before_anything_is_written() {
+        use crate::nets::test_support::tiny_baseline;
+        use crate::nets::{BaselineKind, BaselineTarget, BaselineTraining};
+
+        fn refusal<T: Trainable>(task: &T) -> String {
+            let out = tempfile::tempdir().unwrap().path().join("run");
+            let device = Device::flex().autodiff();
+            let error = train(task, &settings(), &out, false, &device, &mut |_| {}).unwrap_err();
+            assert!(!out.exists(), "{error}");
+            match error {
+                TrainError::Net(NetError::Config { reason }) => reason,
+                other => panic!("not a config error: {other}"),
+            }
+        }
+        let traj = TrajDiffConfig::new(TrajDataStats::IDENTITY).with_base_channels(30);
+        let traj = TrajTraining::new(traj, TrajLossWeights::new(), tiny_clips(2, 12)).unwrap();
+        assert_eq!(
+            refusal(&traj),
+            "traj: 8 norm groups do not divide 30 channels"
+        );
+        let baseline = tiny_baseline(BaselineKind::VaeGan, BaselineTarget::Hands);
+        let baseline = baseline.with_base_channels(30);
+        let baseline = BaselineTraining::new(baseline, tiny_clips(2, 12)).unwrap();
+        assert!(
+            refusal(&baseline).starts_with("vaegan_hand: "),
+            "{}",
+            refusal(&baseline)
+        );
+        let wide = tiny_baseline(BaselineKind::Vae, BaselineTarget::Trajectory);
+        let wide = BaselineTraining::new(wide.with_base_channels(1 << 20), tiny_clips(2, 12));
+        assert!(refusal(&wide.unwrap()).contains("base_channels"));
     }
 
     #[test]
