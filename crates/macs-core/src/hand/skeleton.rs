@@ -4,46 +4,65 @@
 //! skeleton drive any rig whose bones carry the same names. The learned stages of MACS see only
 //! the 21 MediaPipe keypoints, which are a view of these joints ([`KEYPOINTS`]).
 
+use std::ops::Range;
+
 /// Number of joints of one hand.
 pub const JOINT_COUNT: usize = 25;
 
 /// Number of keypoints of one hand seen by the learned stages (MediaPipe order).
 pub const KEYPOINT_COUNT: usize = 21;
 
-/// A joint of the WebXR hand skeleton. The discriminant is the joint's index.
-///
-/// A joint sits at the proximal end of the bone it is named after (`IndexFingerMetacarpal` is at
-/// the carpometacarpal joint, `IndexFingerPhalanxProximal` at the knuckle); `*Tip` joints end
-/// the chains and carry no bone.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-#[repr(u8)]
-#[allow(missing_docs)] // the names are the WebXR joint names, listed in `name()`
-pub enum Joint {
-    Wrist,
-    ThumbMetacarpal,
-    ThumbPhalanxProximal,
-    ThumbPhalanxDistal,
-    ThumbTip,
-    IndexFingerMetacarpal,
-    IndexFingerPhalanxProximal,
-    IndexFingerPhalanxIntermediate,
-    IndexFingerPhalanxDistal,
-    IndexFingerTip,
-    MiddleFingerMetacarpal,
-    MiddleFingerPhalanxProximal,
-    MiddleFingerPhalanxIntermediate,
-    MiddleFingerPhalanxDistal,
-    MiddleFingerTip,
-    RingFingerMetacarpal,
-    RingFingerPhalanxProximal,
-    RingFingerPhalanxIntermediate,
-    RingFingerPhalanxDistal,
-    RingFingerTip,
-    PinkyFingerMetacarpal,
-    PinkyFingerPhalanxProximal,
-    PinkyFingerPhalanxIntermediate,
-    PinkyFingerPhalanxDistal,
-    PinkyFingerTip,
+/// Declares [`Joint`], [`Joint::ALL`] and the WebXR names from one list, so that a joint's
+/// index, its place in `ALL` and its name cannot drift apart.
+macro_rules! webxr_joints {
+    ($($joint:ident => $name:literal,)+) => {
+        /// A joint of the WebXR hand skeleton. The discriminant is the joint's index.
+        ///
+        /// A joint sits at the proximal end of the bone it is named after
+        /// (`IndexFingerMetacarpal` is at the carpometacarpal joint,
+        /// `IndexFingerPhalanxProximal` at the knuckle); `*Tip` joints end the chains and
+        /// carry no bone.
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+        #[repr(u8)]
+        pub enum Joint {
+            $(#[doc = concat!("WebXR `", $name, "`.")] $joint,)+
+        }
+
+        impl Joint {
+            /// All joints in index order (parents before children).
+            pub const ALL: [Joint; JOINT_COUNT] = [$(Joint::$joint,)+];
+        }
+
+        const JOINT_NAMES: [&str; JOINT_COUNT] = [$($name,)+];
+    };
+}
+
+webxr_joints! {
+    Wrist => "wrist",
+    ThumbMetacarpal => "thumb-metacarpal",
+    ThumbPhalanxProximal => "thumb-phalanx-proximal",
+    ThumbPhalanxDistal => "thumb-phalanx-distal",
+    ThumbTip => "thumb-tip",
+    IndexFingerMetacarpal => "index-finger-metacarpal",
+    IndexFingerPhalanxProximal => "index-finger-phalanx-proximal",
+    IndexFingerPhalanxIntermediate => "index-finger-phalanx-intermediate",
+    IndexFingerPhalanxDistal => "index-finger-phalanx-distal",
+    IndexFingerTip => "index-finger-tip",
+    MiddleFingerMetacarpal => "middle-finger-metacarpal",
+    MiddleFingerPhalanxProximal => "middle-finger-phalanx-proximal",
+    MiddleFingerPhalanxIntermediate => "middle-finger-phalanx-intermediate",
+    MiddleFingerPhalanxDistal => "middle-finger-phalanx-distal",
+    MiddleFingerTip => "middle-finger-tip",
+    RingFingerMetacarpal => "ring-finger-metacarpal",
+    RingFingerPhalanxProximal => "ring-finger-phalanx-proximal",
+    RingFingerPhalanxIntermediate => "ring-finger-phalanx-intermediate",
+    RingFingerPhalanxDistal => "ring-finger-phalanx-distal",
+    RingFingerTip => "ring-finger-tip",
+    PinkyFingerMetacarpal => "pinky-finger-metacarpal",
+    PinkyFingerPhalanxProximal => "pinky-finger-phalanx-proximal",
+    PinkyFingerPhalanxIntermediate => "pinky-finger-phalanx-intermediate",
+    PinkyFingerPhalanxDistal => "pinky-finger-phalanx-distal",
+    PinkyFingerTip => "pinky-finger-tip",
 }
 
 /// The five digits.
@@ -67,45 +86,21 @@ impl Finger {
         Finger::Pinky,
     ];
 
+    /// The indices of the digit's joints in [`Joint::ALL`]: each digit is one run, from its
+    /// metacarpal to its tip.
+    fn joint_range(self) -> Range<usize> {
+        match self {
+            Finger::Thumb => 1..5,
+            Finger::Index => 5..10,
+            Finger::Middle => 10..15,
+            Finger::Ring => 15..20,
+            Finger::Pinky => 20..25,
+        }
+    }
+
     /// The joints of this digit from proximal to tip (4 for the thumb, 5 for the others).
     pub fn joints(self) -> &'static [Joint] {
-        use Joint::*;
-        match self {
-            Finger::Thumb => &[
-                ThumbMetacarpal,
-                ThumbPhalanxProximal,
-                ThumbPhalanxDistal,
-                ThumbTip,
-            ],
-            Finger::Index => &[
-                IndexFingerMetacarpal,
-                IndexFingerPhalanxProximal,
-                IndexFingerPhalanxIntermediate,
-                IndexFingerPhalanxDistal,
-                IndexFingerTip,
-            ],
-            Finger::Middle => &[
-                MiddleFingerMetacarpal,
-                MiddleFingerPhalanxProximal,
-                MiddleFingerPhalanxIntermediate,
-                MiddleFingerPhalanxDistal,
-                MiddleFingerTip,
-            ],
-            Finger::Ring => &[
-                RingFingerMetacarpal,
-                RingFingerPhalanxProximal,
-                RingFingerPhalanxIntermediate,
-                RingFingerPhalanxDistal,
-                RingFingerTip,
-            ],
-            Finger::Pinky => &[
-                PinkyFingerMetacarpal,
-                PinkyFingerPhalanxProximal,
-                PinkyFingerPhalanxIntermediate,
-                PinkyFingerPhalanxDistal,
-                PinkyFingerTip,
-            ],
-        }
+        &Joint::ALL[self.joint_range()]
     }
 
     /// The fingertip joint of this digit.
@@ -145,38 +140,6 @@ pub const KEYPOINTS: [Joint; KEYPOINT_COUNT] = {
 };
 
 impl Joint {
-    /// All joints in index order (parents before children).
-    pub const ALL: [Joint; JOINT_COUNT] = {
-        use Joint::*;
-        [
-            Wrist,
-            ThumbMetacarpal,
-            ThumbPhalanxProximal,
-            ThumbPhalanxDistal,
-            ThumbTip,
-            IndexFingerMetacarpal,
-            IndexFingerPhalanxProximal,
-            IndexFingerPhalanxIntermediate,
-            IndexFingerPhalanxDistal,
-            IndexFingerTip,
-            MiddleFingerMetacarpal,
-            MiddleFingerPhalanxProximal,
-            MiddleFingerPhalanxIntermediate,
-            MiddleFingerPhalanxDistal,
-            MiddleFingerTip,
-            RingFingerMetacarpal,
-            RingFingerPhalanxProximal,
-            RingFingerPhalanxIntermediate,
-            RingFingerPhalanxDistal,
-            RingFingerTip,
-            PinkyFingerMetacarpal,
-            PinkyFingerPhalanxProximal,
-            PinkyFingerPhalanxIntermediate,
-            PinkyFingerPhalanxDistal,
-            PinkyFingerTip,
-        ]
-    };
-
     /// Index of the joint in [`Joint::ALL`] and in every per-joint array.
     pub fn index(self) -> usize {
         self as usize
@@ -197,29 +160,20 @@ impl Joint {
 
     /// The parent joint, `None` for the wrist (the root).
     pub fn parent(self) -> Option<Joint> {
-        use Joint::*;
-        match self {
-            Wrist => None,
-            ThumbMetacarpal
-            | IndexFingerMetacarpal
-            | MiddleFingerMetacarpal
-            | RingFingerMetacarpal
-            | PinkyFingerMetacarpal => Some(Wrist),
-            // Every other joint follows its parent directly in index order.
-            other => Some(Joint::ALL[other.index() - 1]),
+        match self.finger() {
+            None => None,
+            // A digit's first joint (its metacarpal) hangs from the wrist; every other joint
+            // follows its parent directly in index order.
+            Some(finger) if finger.joints()[0] == self => Some(Joint::Wrist),
+            Some(_) => Some(Joint::ALL[self.index() - 1]),
         }
     }
 
     /// The digit the joint belongs to, `None` for the wrist.
     pub fn finger(self) -> Option<Finger> {
-        match self.index() {
-            0 => None,
-            1..=4 => Some(Finger::Thumb),
-            5..=9 => Some(Finger::Index),
-            10..=14 => Some(Finger::Middle),
-            15..=19 => Some(Finger::Ring),
-            _ => Some(Finger::Pinky),
-        }
+        Finger::ALL
+            .into_iter()
+            .find(|finger| finger.joint_range().contains(&self.index()))
     }
 
     /// Whether the joint ends a chain (a fingertip), and so carries no bone.
@@ -250,34 +204,6 @@ impl Joint {
     }
 }
 
-const JOINT_NAMES: [&str; JOINT_COUNT] = [
-    "wrist",
-    "thumb-metacarpal",
-    "thumb-phalanx-proximal",
-    "thumb-phalanx-distal",
-    "thumb-tip",
-    "index-finger-metacarpal",
-    "index-finger-phalanx-proximal",
-    "index-finger-phalanx-intermediate",
-    "index-finger-phalanx-distal",
-    "index-finger-tip",
-    "middle-finger-metacarpal",
-    "middle-finger-phalanx-proximal",
-    "middle-finger-phalanx-intermediate",
-    "middle-finger-phalanx-distal",
-    "middle-finger-tip",
-    "ring-finger-metacarpal",
-    "ring-finger-phalanx-proximal",
-    "ring-finger-phalanx-intermediate",
-    "ring-finger-phalanx-distal",
-    "ring-finger-tip",
-    "pinky-finger-metacarpal",
-    "pinky-finger-phalanx-proximal",
-    "pinky-finger-phalanx-intermediate",
-    "pinky-finger-phalanx-distal",
-    "pinky-finger-tip",
-];
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -304,6 +230,26 @@ mod tests {
             Some(Joint::IndexFingerMetacarpal)
         );
         assert_eq!(Joint::RingFingerMetacarpal.parent(), Some(Joint::Wrist));
+    }
+
+    /// The digits' index runs against the names: each joint but the wrist lies in the digit
+    /// its WebXR name starts with, and each digit starts at its metacarpal and ends at its tip.
+    #[test]
+    fn each_digit_holds_the_joints_its_names_say() {
+        assert_eq!(Joint::Wrist.finger(), None);
+        let prefixes = ["thumb-", "index-", "middle-", "ring-", "pinky-"];
+        for (finger, prefix) in Finger::ALL.into_iter().zip(prefixes) {
+            let joints = finger.joints();
+            assert!(joints[0].name().ends_with("-metacarpal"), "{finger:?}");
+            assert!(finger.tip().name().ends_with("-tip"), "{finger:?}");
+            assert_eq!(joints[0].parent(), Some(Joint::Wrist));
+            for joint in joints {
+                assert!(joint.name().starts_with(prefix), "{joint:?}");
+                assert_eq!(joint.finger(), Some(finger));
+            }
+        }
+        let lengths = Finger::ALL.map(|finger| finger.joints().len());
+        assert_eq!(lengths, [4, 5, 5, 5, 5]);
     }
 
     #[test]
