@@ -309,9 +309,11 @@ impl Pipeline {
         }
         if !TRUSTED_MASS_KG.contains(&mass_kg) {
             warnings.push(format!(
-                "{mass_kg} kg is outside the [{}, {}] kg the networks were trained and checked on: the motion is an extrapolation",
+                "{mass_kg} kg is outside {}–{} kg, where the motion is checked to follow the mass (the networks were trained on {}–{} kg): it is an untested extrapolation",
                 TRUSTED_MASS_KG.start(),
-                TRUSTED_MASS_KG.end()
+                TRUSTED_MASS_KG.end(),
+                weights::TRAINED_MASS_KG.start(),
+                weights::TRAINED_MASS_KG.end()
             ));
         }
         Ok((request.object.build(mass_kg)?, warnings))

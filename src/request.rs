@@ -15,9 +15,9 @@ use crate::error::PipelineError;
 /// on the same machine and backend.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Request {
-    /// Object mass in kilograms: finite and positive; TrajDiff and HandDiff were trained on
-    /// 0.05–5.5 kg, and outside [0.05, 10] kg the result is an extrapolation (see
-    /// [`Motion::warnings`](crate::Motion::warnings)).
+    /// Object mass in kilograms: finite and positive. TrajDiff and HandDiff were trained on
+    /// 0.05–5.5 kg and the motion is checked up to 10 kg; outside 0.05–10 kg it is an untested
+    /// extrapolation (see [`Motion::warnings`](crate::Motion::warnings)).
     pub mass_kg: f64,
     /// What the hands do with the object.
     pub action: Action,

@@ -143,7 +143,9 @@ fn one_clip_as_json_and_npz_holds_the_same_arrays_and_repeats_for_its_seed() {
     assert!(ok, "{stderr}");
     assert!(stdout.contains("a.json"), "{stdout}");
     assert!(
-        stderr.contains("warning") && stderr.contains("extrapolation"),
+        stderr.contains("warning: 12 kg is outside 0.05–10 kg")
+            && stderr.contains("trained on 0.05–5.5 kg")
+            && stderr.contains("extrapolation"),
         "{stderr}"
     );
     let (ok, _, stderr) = generate("a.npz", &["--json"]);
