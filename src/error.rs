@@ -21,7 +21,8 @@ pub enum PipelineError {
     },
     /// A mass far outside anything the networks can be asked about.
     #[error(
-        "{mass_kg} kg is outside the {}–{} kg that can be synthesized (the networks were trained on {}–{} kg; is the unit kilograms?)",
+        "{} kg is outside the {}–{} kg that can be synthesized (the networks were trained on {}–{} kg; is the unit kilograms?)",
+        Readable(*mass_kg),
         crate::ACCEPTED_MASS_KG.start(),
         crate::ACCEPTED_MASS_KG.end(),
         crate::weights::TRAINED_MASS_KG.start(),
@@ -130,6 +131,21 @@ pub fn describe(error: &(dyn std::error::Error + 'static)) -> String {
     line
 }
 
+/// A number in a message: as Rust writes it where that is short, in scientific notation where
+/// it would spell out hundreds of digits (a mass of 1e300 kg, a path reaching 1e12 m).
+pub(crate) struct Readable(pub f64);
+
+impl std::fmt::Display for Readable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let magnitude = self.0.abs();
+        if magnitude == 0.0 || !magnitude.is_finite() || (1e-4..1e6).contains(&magnitude) {
+            write!(f, "{}", self.0)
+        } else {
+            write!(f, "{:e}", self.0)
+        }
+    }
+}
+
 #[cfg(test)]
 #[allow(clippy::unwrap_used)]
 mod tests {
@@ -151,6 +167,23 @@ mod tests {
         assert_eq!(
             describe(&Loading(error)),
             "loading the motion: cannot read clip.npz: disk full"
+        );
+    }
+
+    #[test]
+    fn numbers_in_messages_stay_short() {
+        let shown = |x: f64| Readable(x).to_string();
+        assert_eq!(shown(12.0), "12");
+        assert_eq!(shown(0.05), "0.05");
+        assert_eq!(shown(-2.5), "-2.5");
+        assert_eq!(shown(0.0), "0");
+        assert_eq!(shown(1e300), "1e300");
+        assert_eq!(shown(1e-9), "1e-9");
+        assert_eq!(shown(f64::INFINITY), "inf");
+        let error = PipelineError::MassOutOfRange { mass_kg: 1e300 };
+        assert!(
+            error.to_string().starts_with("1e300 kg is outside"),
+            "{error}"
         );
     }
 }

@@ -17,6 +17,7 @@ use macs_core::seed::derive_seed;
 use macs_fit::{FitConfig, SequenceTargets, fit_sequence};
 use rayon::prelude::*;
 
+use crate::path_checks::check_drawn_path;
 use crate::{Motion, PipelineError, Request, SamplerChoice, Stage, StageTimings, weights};
 
 /// Frame rate of every clip: the capture's, which all four networks were trained at.
@@ -178,14 +179,17 @@ impl Pipeline {
             ControlFlow::Continue(()) => Ok(()),
             ControlFlow::Break(()) => Err(PipelineError::Cancelled { stage }),
         };
-        let (object, warnings) = self.checked_object(request)?;
+        let (object, mut warnings) = self.checked_object(request)?;
         let mass_kg = request.mass_kg;
         let condition = request.condition();
         let sampler = sampler(request.sampler);
         enter(Stage::Trajectory)?;
         let mut clock = Stopwatch::start();
         let object_poses = match &request.trajectory {
-            Some(path) => self.timed_path(path, mass_kg)?,
+            Some(path) => {
+                warnings.extend(check_drawn_path(path)?);
+                self.timed_path(path, mass_kg)?
+            }
             None => self.sampled_trajectory(condition, request.seed, &sampler)?,
         };
         let trajectory_s = clock.lap();
@@ -332,26 +336,15 @@ impl Pipeline {
         Ok(self.trajectories.poses(sample)?.remove(0))
     }
 
-    /// A drawn path timed by RatioNet for the mass (Sec. 3.3.2). The object keeps the
-    /// orientation of the training data's rest pose (identity) along the whole path: a drawn
-    /// line says where, not how the object turns, and a steady object is what a user drawing
-    /// a carry expects.
+    /// A drawn path (one that passed [`check_drawn_path`]) timed by RatioNet for the mass
+    /// (Sec. 3.3.2). The object keeps the orientation of the training data's rest pose
+    /// (identity) along the whole path: a drawn line says where, not how the object turns, and
+    /// a steady object is what a user drawing a carry expects.
     fn timed_path(
         &self,
         path: &[[f64; 3]],
         mass_kg: f64,
     ) -> Result<Vec<RigidTransform>, PipelineError> {
-        let invalid = |reason: String| PipelineError::InvalidTrajectory { reason };
-        if let Some(i) = path.iter().position(|p| p.iter().any(|c| !c.is_finite())) {
-            return Err(invalid(format!("point {i} is not finite")));
-        }
-        let distinct = path.windows(2).any(|w| w[0] != w[1]);
-        if path.len() < 2 || !distinct {
-            return Err(invalid(format!(
-                "it needs at least two distinct points, got {} point(s)",
-                path.len()
-            )));
-        }
         let points = if path_length(path) < MIN_PATH_M {
             vec![path[0]; self.frames()]
         } else {

@@ -38,7 +38,7 @@ fn masses_that_are_not_physical_or_far_outside_the_capture_are_refused() {
 }
 
 #[test]
-fn trajectories_that_cannot_be_followed_are_refused_and_a_huge_one_is_not_a_problem() {
+fn trajectories_that_cannot_be_followed_are_refused_wide_ones_warned_and_long_ones_resampled() {
     let with_path = |path: Vec<[f64; 3]>| Request {
         trajectory: Some(path),
         ..Request::new(1.0, Action::Move)
@@ -57,6 +57,22 @@ fn trajectories_that_cannot_be_followed_are_refused_and_a_huge_one_is_not_a_prob
             "{name}: {error}"
         );
     }
+    // The same 40 cm line drawn in centimetres: refused, with a hint about the unit.
+    let centimetres = vec![[-20.0, 110.0, -40.0], [20.0, 110.0, -40.0]];
+    let error = synthesize(&with_path(centimetres)).unwrap_err();
+    assert!(
+        matches!(error, PipelineError::InvalidTrajectory { .. })
+            && error.to_string().contains("is the unit metres?"),
+        "{error}"
+    );
+    // A 1.6 m line reaches further than any training clip: synthesized, with a warning.
+    let wide = synthesize(&with_path(vec![[-0.8, 1.1, -0.4], [0.8, 1.1, -0.4]])).unwrap();
+    assert_eq!(wide.warnings.len(), 1, "{:?}", wide.warnings);
+    assert!(
+        wide.warnings[0].contains("extrapolation"),
+        "{:?}",
+        wide.warnings
+    );
     // A million points along a 30 cm line: resampled like any other path.
     let million: Vec<[f64; 3]> = (0..1_000_000)
         .map(|i| [0.3 * f64::from(i) / 1e6 - 0.15, 1.1, -0.4])

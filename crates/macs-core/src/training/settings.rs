@@ -69,11 +69,61 @@ impl RunSettings {
             "the weight-average decay must be in [0, 1)"
         } else if !(self.checkpoint_every_s.is_finite() && self.checkpoint_every_s > 0.0) {
             "the checkpoint interval must be positive"
+        } else if self.stop_after_s.is_some_and(|s| s.is_nan() || s <= 0.0) {
+            // A NaN budget never compares as spent (the run would ignore it) and one of zero
+            // or less would stop before the first step.
+            "the time budget must be positive"
         } else {
             return Ok(());
         };
         Err(TrainError::BadSettings {
             reason: reason.to_owned(),
         })
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn settings_that_cannot_describe_a_run_are_refused_with_the_reason() {
+        let reason = |settings: RunSettings| match settings.check() {
+            Ok(()) => None,
+            Err(TrainError::BadSettings { reason }) => Some(reason),
+            Err(other) => panic!("{other}"),
+        };
+        let run = RunSettings::new(10, 4, 0);
+        assert_eq!(reason(run.clone()), None);
+        let with_budget = |s: f64| RunSettings {
+            stop_after_s: Some(s),
+            ..run.clone()
+        };
+        assert_eq!(reason(with_budget(f64::INFINITY)), None);
+        assert_eq!(reason(with_budget(0.5)), None);
+        for budget in [f64::NAN, 0.0, -60.0] {
+            let refused = reason(with_budget(budget));
+            assert_eq!(refused.as_deref(), Some("the time budget must be positive"));
+        }
+        let every = |s: f64| RunSettings {
+            checkpoint_every_s: s,
+            ..run.clone()
+        };
+        for interval in [f64::NAN, f64::INFINITY, 0.0] {
+            assert!(
+                reason(every(interval))
+                    .unwrap()
+                    .contains("checkpoint interval")
+            );
+        }
+        let mut fast = run.clone();
+        fast.learning_rate.peak = f64::NAN;
+        assert!(reason(fast).unwrap().contains("learning rate"));
+        assert!(
+            reason(RunSettings::new(10, 0, 0))
+                .unwrap()
+                .contains("batch size")
+        );
     }
 }
