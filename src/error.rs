@@ -41,6 +41,16 @@ pub enum PipelineError {
         /// What is wrong.
         reason: String,
     },
+    /// A mass guidance beyond [`MAX_MASS_GUIDANCE`](crate::MAX_MASS_GUIDANCE).
+    #[error(
+        "mass guidance {} is stronger than the {} a trajectory stays plausible at (1 is the shipped setting)",
+        Readable(*weight),
+        crate::MAX_MASS_GUIDANCE
+    )]
+    MassGuidanceTooStrong {
+        /// The guidance weight asked for.
+        weight: f32,
+    },
     /// A drawn trajectory that cannot be followed.
     #[error("invalid trajectory: {reason}")]
     InvalidTrajectory {
@@ -133,11 +143,16 @@ pub fn describe(error: &(dyn std::error::Error + 'static)) -> String {
 
 /// A number in a message: as Rust writes it where that is short, in scientific notation where
 /// it would spell out hundreds of digits (a mass of 1e300 kg, a path reaching 1e12 m).
-pub(crate) struct Readable(pub f64);
+/// Generic over the float type so an `f32` is written as the `f32` it is (1e30, not the
+/// 1.0000000150474662e30 of its `f64` widening).
+pub(crate) struct Readable<T>(pub T);
 
-impl std::fmt::Display for Readable {
+impl<T> std::fmt::Display for Readable<T>
+where
+    T: Copy + Into<f64> + std::fmt::Display + std::fmt::LowerExp,
+{
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let magnitude = self.0.abs();
+        let magnitude = self.0.into().abs();
         if magnitude == 0.0 || !magnitude.is_finite() || (1e-4..1e6).contains(&magnitude) {
             write!(f, "{}", self.0)
         } else {
@@ -180,6 +195,7 @@ mod tests {
         assert_eq!(shown(1e300), "1e300");
         assert_eq!(shown(1e-9), "1e-9");
         assert_eq!(shown(f64::INFINITY), "inf");
+        assert_eq!(Readable(1e30_f32).to_string(), "1e30");
         let error = PipelineError::MassOutOfRange { mass_kg: 1e300 };
         assert!(
             error.to_string().starts_with("1e300 kg is outside"),

@@ -33,6 +33,13 @@ pub const TRUSTED_MASS_KG: std::ops::RangeInclusive<f64> = 0.05..=10.0;
 /// mean nothing (and where a typo such as grams for kilograms usually lands).
 pub const ACCEPTED_MASS_KG: std::ops::RangeInclusive<f64> = 0.005..=100.0;
 
+/// The strongest mass guidance a pipeline takes. Each step of a guided chain extrapolates
+/// w times the difference between the two TrajDiffs, and beyond some w the trajectory leaves
+/// anything hands were trained to follow. Measured with the fast sampler (one seed each at
+/// 2 kg lift, 0.2 and 5 kg throw and circle): HandDiff's keypoints are fitted within 2.2 mm
+/// at w = 1 and within 4.2 mm at 10, 5–8 mm at 20, 20 mm at 30 and 82 mm at 10³⁰.
+pub const MAX_MASS_GUIDANCE: f32 = 10.0;
+
 /// Shortest drawn path (metres) worth timing: below it the object is simply held.
 const MIN_PATH_M: f64 = 1e-3;
 
@@ -114,9 +121,14 @@ impl Pipeline {
     ///
     /// # Errors
     ///
+    /// [`PipelineError::MassGuidanceTooStrong`] beyond [`MAX_MASS_GUIDANCE`];
     /// [`PipelineError::Network`] for a guiding weight when the trajectory generator has no
     /// mass-free model attached.
     pub fn with_mass_guidance(self, scale: GuidanceScale) -> Result<Self, PipelineError> {
+        let weight = scale.weight();
+        if weight > MAX_MASS_GUIDANCE {
+            return Err(PipelineError::MassGuidanceTooStrong { weight });
+        }
         let trajectories = self.trajectories.with_guidance_scale(scale)?;
         Ok(Self {
             trajectories,

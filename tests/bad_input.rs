@@ -180,3 +180,22 @@ fn meshes_that_cannot_be_read_or_held_are_refused_with_the_reason() {
     let error = synthesize(&missing).unwrap_err().to_string();
     assert!(error.contains("missing.obj"), "{error}");
 }
+
+#[test]
+fn mass_guidance_beyond_the_plausible_is_refused() {
+    use macs::core::diffusion::GuidanceScale;
+    let guided = |weight: f32| {
+        let scale = GuidanceScale::new(weight).unwrap();
+        Pipeline::load_default().unwrap().with_mass_guidance(scale)
+    };
+    assert!(guided(macs::MAX_MASS_GUIDANCE).is_ok());
+    let error = guided(10.5).err().unwrap();
+    assert!(
+        matches!(error, PipelineError::MassGuidanceTooStrong { weight } if weight == 10.5),
+        "{error}"
+    );
+    assert!(
+        error.to_string().contains("1 is the shipped setting"),
+        "{error}"
+    );
+}

@@ -63,8 +63,8 @@ pub struct GenerateArgs {
     pub sampler: SamplerArg,
     /// How far the object's trajectory follows the mass (classifier-free guidance by the
     /// shipped mass-free TrajDiff): 1 is the mass-conditioned model alone, larger values
-    /// exaggerate the mass's effect, 0 ignores the mass; twice TrajDiff's time, and nothing
-    /// to guide with --trajectory. Default: the shipped setting (1,
+    /// exaggerate the mass's effect (up to 10), 0 ignores the mass; twice TrajDiff's time, and
+    /// nothing to guide with --trajectory. Default: the shipped setting (1,
     /// `macs::weights::DEFAULT_MASS_GUIDANCE`).
     #[arg(long)]
     pub mass_guidance: Option<f32>,

@@ -98,7 +98,9 @@ pub fn run(args: &GenerateArgs) -> anyhow::Result<()> {
     };
     let mut pipeline = Pipeline::load_default().context("loading the shipped networks")?;
     if let Some(scale) = guidance {
-        pipeline = pipeline.with_mass_guidance(scale)?;
+        pipeline = pipeline
+            .with_mass_guidance(scale)
+            .context("--mass-guidance")?;
     }
     let bar = progress(jobs.len(), batch)?;
     let summaries = jobs

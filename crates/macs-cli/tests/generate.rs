@@ -28,7 +28,18 @@ fn bad_inputs_exit_non_zero_with_a_message_and_leave_no_file() {
     std::fs::write(dir.path().join("same.csv"), "0,1,-0.3\n0,1,-0.3\n").unwrap();
     std::fs::write(dir.path().join("nan.csv"), "0,1,-0.3\nnan,1,-0.3\n").unwrap();
     std::fs::write(dir.path().join("broken.obj"), "v 0 0 0\nf 1 2 3\n").unwrap();
-    let inputs = ["one.csv", "same.csv", "nan.csv", "broken.obj"];
+    std::fs::write(
+        dir.path().join("centimetres.csv"),
+        "-20,110,-35\n20,110,-35\n",
+    )
+    .unwrap();
+    let inputs = [
+        "one.csv",
+        "same.csv",
+        "nan.csv",
+        "broken.obj",
+        "centimetres.csv",
+    ];
     let cases: &[(&[&str], &str)] = &[
         (&["--mass", "0"], "mass must be finite and positive"),
         (&["--mass=-1"], "mass must be finite and positive"),
@@ -56,6 +67,14 @@ fn bad_inputs_exit_non_zero_with_a_message_and_leave_no_file() {
         (
             &["--mass", "2", "--mass-guidance", "NaN"],
             "guidance weight NaN is invalid",
+        ),
+        (
+            &["--mass", "2", "--mass-guidance", "1e30"],
+            "mass guidance 1e30 is stronger than the 10",
+        ),
+        (
+            &["--mass", "2", "--trajectory", "centimetres.csv"],
+            "is the unit metres?",
         ),
     ];
     for (extra, message) in cases {
