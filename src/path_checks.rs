@@ -58,10 +58,12 @@ pub(crate) fn check_drawn_path(path: &[[f64; 3]]) -> Result<Option<String>, Pipe
 fn reach_m(path: &[[f64; 3]]) -> f64 {
     let n = path.len() as f64;
     let centre: [f64; 3] = std::array::from_fn(|c| path.iter().map(|p| p[c]).sum::<f64>() / n);
+    // `hypot` rather than a root of squares, which overflows for coordinates past 1e154.
     path.iter()
         .map(|p| {
-            let squared: f64 = (0..3).map(|c| (p[c] - centre[c]).powi(2)).sum();
-            squared.sqrt()
+            (p[0] - centre[0])
+                .hypot(p[1] - centre[1])
+                .hypot(p[2] - centre[2])
         })
         .fold(0.0, f64::max)
 }
@@ -98,11 +100,13 @@ mod tests {
             far.contains("reaches 20 m") && far.contains("metres"),
             "{far}"
         );
-        // Finite coordinates whose sum overflows.
-        let huge = refusal(&[[1e308, 0.0, 0.0], [1.7e308, 0.0, 0.0]]);
+        // Finite coordinates whose squares overflow, and ones whose sum does.
+        let huge = refusal(&[[1e300, 1.0, 1.0], [0.0, 1.0, 1.0]]);
+        assert!(huge.contains("reaches 5e299 m"), "{huge}");
+        let overflow = refusal(&[[1e308, 0.0, 0.0], [1.7e308, 0.0, 0.0]]);
         assert!(
-            huge.contains("reaches") && huge.contains("metres"),
-            "{huge}"
+            overflow.contains("reaches") && overflow.contains("metres"),
+            "{overflow}"
         );
         let point = [0.0, 1.1, -0.4];
         let same = refusal(&[point; 3]);
