@@ -78,6 +78,9 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     let (Some(data), Some(weights)) = (&args.data, &args.weights) else {
         anyhow::bail!("--data and --weights are needed unless --from-json is given");
     };
+    if args.samples == 0 && !args.quick {
+        anyhow::bail!("--samples must be at least 1");
+    }
     let truth = load_clips(data, |split| split != Split::Train, "held-out")?;
     let sampler = match args.sampler {
         SamplerArg::Ddpm => Sampler::default(),

@@ -178,6 +178,14 @@ fn an_evaluation_without_recognisers_says_how_to_get_them() {
     // Said before the motions are synthesized, not after (minutes, in a full run).
     assert!(!stderr.contains("synthesizing"), "{stderr}");
     assert!(!dir.path().join("results.md").exists(), "no partial report");
+    let none =
+        args("eval --data data --weights empty --tables variety --samples 0 --out results.md");
+    let (ok, _, stderr) = macs(dir.path(), &none);
+    assert!(
+        !ok && stderr.contains("--samples must be at least 1"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("synthesizing"), "{stderr}");
     std::fs::write(dir.path().join("broken.json"), "{\"data\": 3}").unwrap();
     let render = args("eval --from-json broken.json --out results.md");
     let (ok, _, stderr) = macs(dir.path(), &render);
