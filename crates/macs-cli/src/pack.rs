@@ -36,6 +36,16 @@ const FOLDERS: [(&str, &str); 17] = [
 ];
 
 pub fn run(args: &PackArgs) -> anyhow::Result<()> {
+    // Packing in place would replace the f32 weights, the only copy a later fine-tune or a
+    // second pack could start from, with their f16 rounding.
+    if let (Ok(from), Ok(out)) = (args.from.canonicalize(), args.out.canonicalize())
+        && from == out
+    {
+        bail!(
+            "--out is the --from folder; pack into another folder to keep the f32 weights {} holds",
+            args.from.display()
+        );
+    }
     let device = Device::flex();
     let mut packed = 0;
     for (folder, network) in FOLDERS {

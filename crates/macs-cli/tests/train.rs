@@ -70,6 +70,12 @@ fn trains_resumes_and_refuses_what_it_cannot_continue() {
         let ratio = size("packed") / size("runs");
         assert!((0.45..0.55).contains(&ratio), "{folder}: {ratio}");
     }
+    // Packing in place, even spelled differently, is refused and leaves the f32 weights.
+    let before = std::fs::read(dir.path().join("runs/traj/weights.bpk")).unwrap();
+    let (ok, _, stderr) = macs(dir.path(), &["pack", "--from", "runs", "--out", "./runs/"]);
+    assert!(!ok && stderr.contains("keep the f32 weights"), "{stderr}");
+    let after = std::fs::read(dir.path().join("runs/traj/weights.bpk")).unwrap();
+    assert_eq!(before, after);
 
     // One half of a baseline trains alone, at the width asked for; the width is refused
     // for a network that is not a baseline.
