@@ -7,9 +7,9 @@ use crate::error::Readable;
 
 /// Drawn paths that reach further than this (metres) from their centre get a warning: no
 /// clip of the default capture strays further from its own mean position (measured over its
-/// 5592 clips: 0.606 m, a 3.6 kg throw; the carried actions stay within 0.28 m), so HandDiff
-/// places hands along such a path as an extrapolation.
-pub const TRUSTED_PATH_REACH_M: f64 = 0.65;
+/// 5592 clips: at most 0.606 m, a 3.6 kg throw; the carried actions stay within 0.28 m), so
+/// HandDiff places hands along such a path as an extrapolation.
+pub const TRUSTED_PATH_REACH_M: f64 = 0.61;
 
 /// Drawn paths that reach further than this (metres) from their centre are refused: ten times
 /// [`TRUSTED_PATH_REACH_M`], far beyond an arm's length, where the hands would be placed metres

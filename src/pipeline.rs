@@ -35,9 +35,10 @@ pub const ACCEPTED_MASS_KG: std::ops::RangeInclusive<f64> = 0.005..=100.0;
 
 /// The strongest mass guidance a pipeline takes. Each step of a guided chain extrapolates
 /// w times the difference between the two TrajDiffs, and beyond some w the trajectory leaves
-/// anything hands were trained to follow. Measured with the fast sampler (one seed each at
-/// 2 kg lift, 0.2 and 5 kg throw and circle): HandDiff's keypoints are fitted within 2.2 mm
-/// at w = 1 and within 4.2 mm at 10, 5–8 mm at 20, 20 mm at 30 and 82 mm at 10³⁰.
+/// anything hands were trained to follow. Measured with the fast sampler, one seed per
+/// request, as the mean distance of the fitted hands from HandDiff's keypoints: a 2 kg lift
+/// 2.2 mm at w = 1, 2.1 mm at 10, 20 mm at 30 (82 mm at 10³⁰); throws and circles of 0.2 and
+/// 5 kg 2.4–4.2 mm at 10 and 5–8 mm at 20.
 pub const MAX_MASS_GUIDANCE: f32 = 10.0;
 
 /// Shortest drawn path (metres) worth timing: below it the object is simply held.
