@@ -43,7 +43,7 @@ pub enum PipelineError {
     },
     /// A mass guidance beyond [`MAX_MASS_GUIDANCE`](crate::MAX_MASS_GUIDANCE).
     #[error(
-        "mass guidance {} is stronger than the {} a trajectory stays plausible at (1 is the shipped setting)",
+        "mass guidance {} is above {}, beyond which the trajectories leave what hands can follow (1 is the shipped setting)",
         Readable(*weight),
         crate::MAX_MASS_GUIDANCE
     )]

@@ -70,7 +70,7 @@ fn bad_inputs_exit_non_zero_with_a_message_and_leave_no_file() {
         ),
         (
             &["--mass", "2", "--mass-guidance", "1e30"],
-            "mass guidance 1e30 is stronger than the 10",
+            "mass guidance 1e30 is above 10",
         ),
         (
             &["--mass", "2", "--trajectory", "centimetres.csv"],
