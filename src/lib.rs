@@ -56,7 +56,7 @@ pub mod weights;
 pub use drawn_path::{PathFormat, parse_drawn_path, read_drawn_path};
 pub use error::{PipelineError, describe};
 pub use motion::{Motion, MotionSample, StageTimings};
-pub use path_checks::{ACCEPTED_PATH_REACH_M, TRUSTED_PATH_REACH_M};
+pub use path_checks::{ACCEPTED_PATH_REACH_M, TRUSTED_PATH_REACH_M, drawn_path_reach_m};
 pub use pipeline::{ACCEPTED_MASS_KG, FPS, MAX_MASS_GUIDANCE, Pipeline, TRUSTED_MASS_KG};
 pub use request::{ObjectShape, Request, SamplerChoice};
 pub use stage::Stage;

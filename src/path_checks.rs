@@ -35,7 +35,7 @@ pub(crate) fn check_drawn_path(path: &[[f64; 3]]) -> Result<Option<String>, Pipe
             path.len()
         ));
     }
-    let reach_m = reach_m(path);
+    let reach_m = drawn_path_reach_m(path);
     // Finite points can still sum past f64's range; such a reach is NaN or ∞ and refused.
     if reach_m.is_nan() || reach_m > ACCEPTED_PATH_REACH_M {
         return invalid(format!(
@@ -52,10 +52,12 @@ pub(crate) fn check_drawn_path(path: &[[f64; 3]]) -> Result<Option<String>, Pipe
     }))
 }
 
-/// The largest distance of a point from the mean of all points: how far the hands must reach
-/// around the spot the pipeline moves the path's centre to. Unlike the length, it does not grow
-/// with back-and-forth strokes, which standing hands can repeat at will.
-fn reach_m(path: &[[f64; 3]]) -> f64 {
+/// The largest distance of a point from the mean of all points (metres): how far the hands
+/// must reach around the spot the pipeline moves the path's centre to, and what
+/// [`TRUSTED_PATH_REACH_M`] and [`ACCEPTED_PATH_REACH_M`] are compared with (a caller can check
+/// a path before asking for it). Unlike the length, it does not grow with back-and-forth
+/// strokes, which standing hands can repeat at will. 0 for an empty path.
+pub fn drawn_path_reach_m(path: &[[f64; 3]]) -> f64 {
     let n = path.len() as f64;
     let centre: [f64; 3] = std::array::from_fn(|c| path.iter().map(|p| p[c]).sum::<f64>() / n);
     // `hypot` rather than a root of squares, which overflows for coordinates past 1e154.
@@ -82,10 +84,10 @@ mod tests {
             [0.0, 1.3, 0.0],
             [0.0, 0.7, 0.0],
         ];
-        assert!((reach_m(&path) - 0.3).abs() < 1e-12);
+        assert!((drawn_path_reach_m(&path) - 0.3).abs() < 1e-12);
         // Repeating a stroke lengthens the path, not the reach.
         let repeated: Vec<[f64; 3]> = path.iter().cycle().take(40).copied().collect();
-        assert!((reach_m(&repeated) - 0.3).abs() < 1e-12);
+        assert!((drawn_path_reach_m(&repeated) - 0.3).abs() < 1e-12);
     }
 
     #[test]
