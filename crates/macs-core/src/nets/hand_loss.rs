@@ -12,8 +12,9 @@
 use burn::config::Config;
 use burn::tensor::Tensor;
 
+use super::loss_parts::loss_parts;
 use super::motion_terms::{
-    MotionTerms, check_loss_inputs, geo_weights, per_item_mse, point_distances, read_values,
+    MotionTerms, check_loss_inputs, geo_weights, per_item_mse, point_distances,
 };
 use super::{HAND_CHANNELS, NetError};
 use crate::data::TWO_HAND_KEYPOINTS;
@@ -69,76 +70,27 @@ pub struct HandLossWeights {
     pub blen: f64,
 }
 
-/// The loss and its parts, each a one-element tensor; `total` is what to call `backward` on.
-///
-/// The parts are batch means without λ_geo and without the λ weights, for logging.
-#[derive(Debug, Clone)]
-pub struct HandLoss {
-    /// The objective of Eq. 9.
-    pub total: Tensor<1>,
-    /// L_simple: MSE of ε̂ against ε (of x̂₀ against x₀ for an x₀-predicting model).
-    pub simple: Tensor<1>,
-    /// L_rec (Eq. 11): MSE of x̂₀.
-    pub rec: Tensor<1>,
-    /// L_vel (Eq. 12): MSE of the first frame differences of x̂₀.
-    pub vel: Tensor<1>,
-    /// L_acc (Eq. 13): MSE of the second frame differences of x̂₀.
-    pub acc: Tensor<1>,
-    /// L_blen (Eq. 14): MSE of the 40 bone lengths per frame.
-    pub blen: Tensor<1>,
-}
-
-/// [`HandLoss`] read back to the host.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct HandLossValues {
-    /// The objective of Eq. 9.
-    pub total: f64,
-    /// L_simple.
-    pub simple: f64,
-    /// L_rec.
-    pub rec: f64,
-    /// L_vel.
-    pub vel: f64,
-    /// L_acc.
-    pub acc: f64,
-    /// L_blen.
-    pub blen: f64,
-}
-
-impl HandLoss {
-    /// Reads all parts in one transfer.
+loss_parts! {
+    /// The loss and its parts, each a one-element tensor; `total` is what to call `backward`
+    /// on.
     ///
-    /// # Errors
-    ///
-    /// [`NetError::TensorData`] when the values cannot be read back.
-    pub fn values(&self) -> Result<HandLossValues, NetError> {
-        Ok(read_values(self.clone().into_terms().each_ref())?.into())
-    }
-
-    /// The objective and then the parts, in the order of [`HandLossValues`]'s fields.
-    pub(crate) fn into_terms(self) -> [Tensor<1>; 6] {
-        [
-            self.total,
-            self.simple,
-            self.rec,
-            self.vel,
-            self.acc,
-            self.blen,
-        ]
-    }
-}
-
-impl From<[f64; 6]> for HandLossValues {
-    /// The values in the order of the fields.
-    fn from([total, simple, rec, vel, acc, blen]: [f64; 6]) -> Self {
-        Self {
-            total,
-            simple,
-            rec,
-            vel,
-            acc,
-            blen,
-        }
+    /// The parts are batch means without λ_geo and without the λ weights, for logging.
+    HandLoss,
+    /// [`HandLoss`] read back to the host.
+    HandLossValues,
+    6 parts {
+        /// The objective of Eq. 9.
+        total,
+        /// L_simple: MSE of ε̂ against ε (of x̂₀ against x₀ for an x₀-predicting model).
+        simple,
+        /// L_rec (Eq. 11): MSE of x̂₀.
+        rec,
+        /// L_vel (Eq. 12): MSE of the first frame differences of x̂₀.
+        vel,
+        /// L_acc (Eq. 13): MSE of the second frame differences of x̂₀.
+        acc,
+        /// L_blen (Eq. 14): MSE of the 40 bone lengths per frame.
+        blen,
     }
 }
 

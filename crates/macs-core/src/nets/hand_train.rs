@@ -153,7 +153,7 @@ impl Trainable for HandTraining {
     }
 
     fn loss_names(&self) -> &'static [&'static str] {
-        &["total", "simple", "rec", "vel", "acc", "blen"]
+        &HandLossValues::NAMES
     }
 
     fn examples(&self) -> usize {
@@ -181,7 +181,7 @@ impl Trainable for HandTraining {
         let clips = batch.iter().map(|&i| &self.clips[i]);
         let stats = (&self.config.hand_stats, &self.config.traj_stats);
         let batch = hand_batch(clips, stats.0, stats.1, device)?;
-        let (model, l) = hand_train_step(
+        let (model, losses) = hand_train_step(
             model,
             optimizer,
             &batch,
@@ -192,7 +192,7 @@ impl Trainable for HandTraining {
             learning_rate,
             device,
         )?;
-        Ok((model, vec![l.total, l.simple, l.rec, l.vel, l.acc, l.blen]))
+        Ok((model, losses.to_array().to_vec()))
     }
 }
 

@@ -38,6 +38,7 @@ mod hand_diff;
 mod hand_generate;
 mod hand_loss;
 mod hand_train;
+mod loss_parts;
 mod motion_terms;
 mod ntt;
 mod ratio_data;

@@ -13,8 +13,9 @@
 use burn::config::Config;
 use burn::tensor::Tensor;
 
+use super::loss_parts::loss_parts;
 use super::motion_terms::{
-    MotionTerms, check_loss_inputs, geo_weights, per_item_mse, point_distances, read_values,
+    MotionTerms, check_loss_inputs, geo_weights, per_item_mse, point_distances,
 };
 use super::{NetError, TRAJ_CHANNELS};
 
@@ -42,82 +43,29 @@ pub fn geo_weight(t: usize, steps: usize) -> f64 {
     10.0 / (10.0 * (t + 1) as f64 / steps.max(1) as f64).exp()
 }
 
-/// The loss and its parts, each a one-element tensor; `total` is what to call `backward` on.
-///
-/// The parts are batch means without λ_geo and without the λ weights, for logging.
-#[derive(Debug, Clone)]
-pub struct TrajLoss {
-    /// The objective of Eq. 20.
-    pub total: Tensor<1>,
-    /// L_simple: MSE of ε̂ against ε (of x̂₀ against x₀ for an x₀-predicting model).
-    pub simple: Tensor<1>,
-    /// L_rec: MSE of x̂₀.
-    pub rec: Tensor<1>,
-    /// L_vel: MSE of the first frame differences of x̂₀.
-    pub vel: Tensor<1>,
-    /// L_acc: MSE of the second frame differences of x̂₀.
-    pub acc: Tensor<1>,
-    /// First term of L_ref: MSE of the reference vertices.
-    pub ref_position: Tensor<1>,
-    /// Second term of L_ref: MSE of the 15 pairwise vertex distances per frame.
-    pub ref_distance: Tensor<1>,
-}
-
-/// [`TrajLoss`] read back to the host.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TrajLossValues {
-    /// The objective of Eq. 20.
-    pub total: f64,
-    /// L_simple.
-    pub simple: f64,
-    /// L_rec.
-    pub rec: f64,
-    /// L_vel.
-    pub vel: f64,
-    /// L_acc.
-    pub acc: f64,
-    /// Vertex term of L_ref.
-    pub ref_position: f64,
-    /// Distance term of L_ref.
-    pub ref_distance: f64,
-}
-
-impl TrajLoss {
-    /// Reads all parts in one transfer.
+loss_parts! {
+    /// The loss and its parts, each a one-element tensor; `total` is what to call `backward`
+    /// on.
     ///
-    /// # Errors
-    ///
-    /// [`NetError::TensorData`] when the values cannot be read back.
-    pub fn values(&self) -> Result<TrajLossValues, NetError> {
-        Ok(read_values(self.clone().into_terms().each_ref())?.into())
-    }
-
-    /// The objective and then the parts, in the order of [`TrajLossValues`]'s fields.
-    pub(crate) fn into_terms(self) -> [Tensor<1>; 7] {
-        [
-            self.total,
-            self.simple,
-            self.rec,
-            self.vel,
-            self.acc,
-            self.ref_position,
-            self.ref_distance,
-        ]
-    }
-}
-
-impl From<[f64; 7]> for TrajLossValues {
-    /// The values in the order of the fields.
-    fn from([total, simple, rec, vel, acc, ref_position, ref_distance]: [f64; 7]) -> Self {
-        Self {
-            total,
-            simple,
-            rec,
-            vel,
-            acc,
-            ref_position,
-            ref_distance,
-        }
+    /// The parts are batch means without λ_geo and without the λ weights, for logging.
+    TrajLoss,
+    /// [`TrajLoss`] read back to the host.
+    TrajLossValues,
+    7 parts {
+        /// The objective of Eq. 20.
+        total,
+        /// L_simple: MSE of ε̂ against ε (of x̂₀ against x₀ for an x₀-predicting model).
+        simple,
+        /// L_rec: MSE of x̂₀.
+        rec,
+        /// L_vel: MSE of the first frame differences of x̂₀.
+        vel,
+        /// L_acc: MSE of the second frame differences of x̂₀.
+        acc,
+        /// First term of L_ref: MSE of the reference vertices.
+        ref_position,
+        /// Second term of L_ref: MSE of the 15 pairwise vertex distances per frame.
+        ref_distance,
     }
 }
 
@@ -210,17 +158,7 @@ mod tests {
         let eps: Tensor<3> = source.gaussian([4, 21, 16], &device);
         let t = [0, 10, 25, 49];
         let exact = loss_of(eps.clone(), eps.clone(), x0.clone(), x0.clone(), &t);
-        for part in [
-            exact.total,
-            exact.simple,
-            exact.rec,
-            exact.vel,
-            exact.acc,
-            exact.ref_position,
-            exact.ref_distance,
-        ] {
-            assert_eq!(part, 0.0);
-        }
+        assert_eq!(exact.to_array(), [0.0; 7]);
         // Through Eq. 4 and Eq. 7, ε̂ = ε reproduces x₀ up to f32 rounding.
         let schedule = NoiseSchedule::linear(50).unwrap();
         let x_t = schedule.noise(x0.clone(), &t, eps.clone()).unwrap();
@@ -230,6 +168,32 @@ mod tests {
         // And a wrong prediction is not free.
         let wrong = loss_of(x0.clone(), x0.clone() * 0.5, x0.clone() * 1.1, x0, &t);
         assert!(wrong.simple > 0.1 && wrong.rec > 1e-3 && wrong.ref_distance > 1e-4);
+    }
+
+    /// The log's columns, the array the loop backpropagates and logs, and the fields agree.
+    #[test]
+    fn the_parts_keep_one_order_in_names_arrays_and_fields() {
+        let values = TrajLossValues::from([1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]);
+        assert_eq!(
+            (values.total, values.vel, values.ref_distance),
+            (1.0, 4.0, 7.0)
+        );
+        assert_eq!(values.to_array(), [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]);
+        assert_eq!(TrajLossValues::NAMES[0], "total");
+        assert_eq!(TrajLossValues::NAMES[3], "vel");
+        assert_eq!(TrajLossValues::NAMES[6], "ref_distance");
+        let device = Device::flex();
+        let part = |v: f32| Tensor::<1>::from_data(TensorData::new(vec![v], [1]), &device);
+        let loss = TrajLoss {
+            total: part(1.0),
+            simple: part(2.0),
+            rec: part(3.0),
+            vel: part(4.0),
+            acc: part(5.0),
+            ref_position: part(6.0),
+            ref_distance: part(7.0),
+        };
+        assert_eq!(loss.values().unwrap(), values);
     }
 
     #[test]

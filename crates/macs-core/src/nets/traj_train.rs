@@ -127,15 +127,7 @@ impl Trainable for TrajTraining {
     }
 
     fn loss_names(&self) -> &'static [&'static str] {
-        &[
-            "total",
-            "simple",
-            "rec",
-            "vel",
-            "acc",
-            "ref_position",
-            "ref_distance",
-        ]
+        &TrajLossValues::NAMES
     }
 
     fn examples(&self) -> usize {
@@ -162,7 +154,7 @@ impl Trainable for TrajTraining {
     ) -> Result<(TrajDiff, Vec<f64>), NetError> {
         let clips = batch.iter().map(|&i| &self.clips[i]);
         let batch = trajectory_batch(clips, &self.config.stats, device)?;
-        let (model, l) = train_step(
+        let (model, losses) = train_step(
             model,
             optimizer,
             &batch,
@@ -173,16 +165,7 @@ impl Trainable for TrajTraining {
             learning_rate,
             device,
         )?;
-        let losses = vec![
-            l.total,
-            l.simple,
-            l.rec,
-            l.vel,
-            l.acc,
-            l.ref_position,
-            l.ref_distance,
-        ];
-        Ok((model, losses))
+        Ok((model, losses.to_array().to_vec()))
     }
 }
 
