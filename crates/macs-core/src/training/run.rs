@@ -442,11 +442,8 @@ mod tests {
         let baseline = tiny_baseline(BaselineKind::VaeGan, BaselineTarget::Hands);
         let baseline = baseline.with_base_channels(30);
         let baseline = BaselineTraining::new(baseline, tiny_clips(2, 12)).unwrap();
-        assert!(
-            refusal(&baseline).starts_with("vaegan_hand: "),
-            "{}",
-            refusal(&baseline)
-        );
+        let reason = refusal(&baseline);
+        assert!(reason.starts_with("vaegan_hand: "), "{reason}");
         let wide = tiny_baseline(BaselineKind::Vae, BaselineTarget::Trajectory);
         let wide = BaselineTraining::new(wide.with_base_channels(1 << 20), tiny_clips(2, 12));
         assert!(refusal(&wide.unwrap()).contains("base_channels"));
