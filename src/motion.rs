@@ -138,10 +138,16 @@ impl Motion {
 
     /// The state at `time_s` seconds (clamped into the clip), interpolated between the two
     /// nearest frames: positions and joint angles linearly, rotations by slerp. This is what a
-    /// game calls every render frame, whatever its frame rate.
+    /// game calls every render frame, whatever its frame rate. A NaN time (a clock that went
+    /// wrong) gives the first frame rather than NaN poses that would spread through a scene.
+    ///
+    /// # Panics
+    ///
+    /// If the motion has no frames, which [`Pipeline`](crate::Pipeline) never returns.
     pub fn sample_at(&self, time_s: f64) -> MotionSample {
         let last = self.frame_count().saturating_sub(1);
-        let position = (time_s * self.fps).clamp(0.0, last as f64);
+        // `max` before `min`, not `clamp`: `f64::max` drops a NaN, `clamp` passes it on.
+        let position = (time_s * self.fps).max(0.0).min(last as f64);
         let before = (position.floor() as usize).min(last);
         let after = (before + 1).min(last);
         let w = position - before as f64;
@@ -200,5 +206,7 @@ mod tests {
         assert!(on_frame.length() < 1e-12);
         assert_eq!(at(-3.0).object_pose, motion.object_poses[0]);
         assert_eq!(at(99.0).hands, motion.hands[4].params);
+        assert_eq!(at(f64::INFINITY).hands, motion.hands[4].params);
+        assert_eq!(motion.sample_at(f64::NAN), at(0.0));
     }
 }
