@@ -115,8 +115,8 @@ pub enum PipelineError {
         /// The stage that did not run.
         stage: crate::Stage,
     },
-    /// A file is not a motion file of this version.
-    #[error("not a motion file of this version: {reason}")]
+    /// A motion record (a file read, or one about to be written) is not one of this version.
+    #[error("not a motion record of this version: {reason}")]
     Format {
         /// What does not match.
         reason: String,

@@ -4,7 +4,7 @@ use std::path::Path;
 
 use macs_core::export::write_atomic;
 
-use super::{FORMAT_NAME, FORMAT_VERSION, MotionRecord};
+use super::MotionRecord;
 use crate::PipelineError;
 
 impl MotionRecord {
@@ -12,8 +12,11 @@ impl MotionRecord {
     ///
     /// # Errors
     ///
-    /// [`PipelineError::Json`] if serde cannot encode it (a non-finite number).
+    /// [`PipelineError::Format`] for a record that [`MotionRecord::check`] refuses (serde
+    /// would write a NaN as `null`, which no reader takes back), [`PipelineError::Json`] if
+    /// serde cannot encode it.
     pub fn to_json_bytes(&self) -> Result<Vec<u8>, PipelineError> {
+        self.check()?;
         Ok(serde_json::to_vec(self)?)
     }
 
@@ -32,22 +35,10 @@ impl MotionRecord {
     /// # Errors
     ///
     /// [`PipelineError::Json`] for malformed JSON, [`PipelineError::Format`] for another
-    /// format or version.
+    /// format or version, or arrays [`MotionRecord::check`] refuses.
     pub fn from_json_bytes(bytes: &[u8]) -> Result<Self, PipelineError> {
         let record: MotionRecord = serde_json::from_slice(bytes)?;
-        record.check_format()?;
+        record.check()?;
         Ok(record)
-    }
-
-    pub(super) fn check_format(&self) -> Result<(), PipelineError> {
-        if self.format != FORMAT_NAME || self.version != FORMAT_VERSION {
-            return Err(PipelineError::Format {
-                reason: format!(
-                    "expected {FORMAT_NAME} version {FORMAT_VERSION}, got {} version {}",
-                    self.format, self.version
-                ),
-            });
-        }
-        Ok(())
     }
 }

@@ -10,6 +10,7 @@ use macs_core::hand::{DOF_COUNT, KEYPOINT_COUNT};
 use ndarray::{ArrayD, IxDyn, arr0};
 use ndarray_npy::{NpzReader, ReadableElement};
 
+use super::record::format_error;
 use super::{FORMAT_NAME, FORMAT_VERSION, HandRecord, MotionRecord};
 use crate::PipelineError;
 
@@ -24,9 +25,10 @@ impl MotionRecord {
     ///
     /// # Errors
     ///
-    /// [`PipelineError::Encode`] if a member cannot be encoded, [`PipelineError::Format`] if
-    /// the hands' arrays do not all have N frames or one vertex count.
+    /// [`PipelineError::Format`] for a record that [`MotionRecord::check`] refuses,
+    /// [`PipelineError::Encode`] if a member cannot be encoded.
     pub fn to_npz_bytes(&self) -> Result<Vec<u8>, PipelineError> {
+        self.check()?;
         let n = self.frames;
         let hands = self.hands();
         let vertices = hands[0].contact_probabilities.first().map_or(0, Vec::len);
@@ -109,7 +111,8 @@ impl MotionRecord {
     ///
     /// # Errors
     ///
-    /// [`PipelineError::Format`] for a missing or ill-shaped member or another version.
+    /// [`PipelineError::Format`] for a missing or ill-shaped member, another version, or
+    /// arrays [`MotionRecord::check`] refuses.
     pub fn from_npz_bytes(bytes: &[u8]) -> Result<Self, PipelineError> {
         let mut npz = NpzReader::new(Cursor::new(bytes)).map_err(format_error)?;
         let mut read =
@@ -168,14 +171,8 @@ impl MotionRecord {
             left: hand(0)?,
             right: hand(1)?,
         };
-        record.check_format()?;
+        record.check()?;
         Ok(record)
-    }
-}
-
-fn format_error(error: impl std::fmt::Display) -> PipelineError {
-    PipelineError::Format {
-        reason: error.to_string(),
     }
 }
 

@@ -1,10 +1,10 @@
 //! [`MotionRecord`]: a motion as plain arrays, the one layout behind the JSON and NPZ files.
 
 use macs_core::action::Action;
-use macs_core::hand::KEYPOINT_COUNT;
+use macs_core::hand::{DOF_COUNT, KEYPOINT_COUNT};
 use serde::{Deserialize, Serialize};
 
-use crate::Motion;
+use crate::{Motion, PipelineError};
 
 /// The value of the `format` field: what kind of file this is.
 pub const FORMAT_NAME: &str = "macs-motion";
@@ -131,6 +131,137 @@ impl MotionRecord {
     pub fn hands(&self) -> [&HandRecord; 2] {
         [&self.left, &self.right]
     }
+
+    /// Whether this is a record of this version: its format name and version, a positive
+    /// `fps` and `mass_kg`, `frames` rows in every per-frame array, one vertex count, 23 angles
+    /// a frame, and only finite numbers. The writers check it as the readers do, so that a
+    /// record edited or trimmed by hand fails with the array's name before any file is
+    /// written, rather than as a panic or as a JSON file whose NaN became `null`.
+    ///
+    /// # Errors
+    ///
+    /// [`PipelineError::Format`] naming the first value that does not fit.
+    pub fn check(&self) -> Result<(), PipelineError> {
+        if self.format != FORMAT_NAME || self.version != FORMAT_VERSION {
+            return Err(format_error(format!(
+                "expected {FORMAT_NAME} version {FORMAT_VERSION}, got {} version {}",
+                self.format, self.version
+            )));
+        }
+        for (name, value) in [("fps", self.fps), ("mass_kg", self.mass_kg)] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(format_error(format!("{name} is {value}, not positive")));
+            }
+        }
+        let columns = Columns {
+            frames: self.frames,
+        };
+        columns.check(
+            "object_translation_m",
+            &self.object_translation_m,
+            None,
+            |r| *r,
+        )?;
+        columns.check(
+            "object_rotation_xyzw",
+            &self.object_rotation_xyzw,
+            None,
+            |r| *r,
+        )?;
+        let vertices = self.left.contact_probabilities.first().map(Vec::len);
+        for (side, hand) in ["left", "right"].into_iter().zip(self.hands()) {
+            let name = |array: &str| format!("{side}.{array}");
+            columns.check(&name("keypoints_m"), &hand.keypoints_m, None, |r| {
+                r.as_flattened().iter().copied()
+            })?;
+            columns.check(
+                &name("contact_probabilities"),
+                &hand.contact_probabilities,
+                vertices,
+                |r| r.iter().copied(),
+            )?;
+            columns.check(
+                &name("wrist_translation_m"),
+                &hand.wrist_translation_m,
+                None,
+                |r| *r,
+            )?;
+            columns.check(
+                &name("wrist_rotation_xyzw"),
+                &hand.wrist_rotation_xyzw,
+                None,
+                |r| *r,
+            )?;
+            columns.check(
+                &name("joint_angles_rad"),
+                &hand.joint_angles_rad,
+                Some(DOF_COUNT),
+                |r| r.iter().copied(),
+            )?;
+            columns.check(
+                &name("keypoint_error_mm"),
+                &hand.keypoint_error_mm,
+                None,
+                |r| [*r],
+            )?;
+            columns.check(
+                &name("max_penetration_mm"),
+                &hand.max_penetration_mm,
+                None,
+                |r| [*r],
+            )?;
+        }
+        Ok(())
+    }
+}
+
+pub(super) fn format_error(error: impl std::fmt::Display) -> PipelineError {
+    PipelineError::Format {
+        reason: error.to_string(),
+    }
+}
+
+/// The checks every per-frame array of a record shares.
+struct Columns {
+    frames: usize,
+}
+
+impl Columns {
+    /// `rows` has one row a frame, each of `width` values when given, all finite.
+    fn check<'a, R, I: IntoIterator<Item = f32>>(
+        &self,
+        name: &str,
+        rows: &'a [R],
+        width: Option<usize>,
+        values: impl Fn(&'a R) -> I,
+    ) -> Result<(), PipelineError> {
+        if rows.len() != self.frames {
+            return Err(format_error(format!(
+                "{name} has {} frames, not {}",
+                rows.len(),
+                self.frames
+            )));
+        }
+        for (frame, row) in rows.iter().enumerate() {
+            let mut count = 0;
+            for value in values(row) {
+                if !value.is_finite() {
+                    return Err(format_error(format!(
+                        "{name} holds {value} in frame {frame}"
+                    )));
+                }
+                count += 1;
+            }
+            if let Some(width) = width
+                && width != count
+            {
+                return Err(format_error(format!(
+                    "{name} has {count} values in frame {frame}, not {width}"
+                )));
+            }
+        }
+        Ok(())
+    }
 }
 
 #[cfg(test)]
@@ -177,11 +308,56 @@ mod tests {
             version: FORMAT_VERSION + 1,
             ..record.clone()
         };
-        let bytes = other.to_json_bytes().unwrap();
+        assert!(
+            other.to_json_bytes().is_err(),
+            "no writer writes another version"
+        );
+        let bytes = serde_json::to_vec(&other).unwrap();
         let error = MotionRecord::from_json_bytes(&bytes).unwrap_err();
         assert!(matches!(error, PipelineError::Format { .. }), "{error}");
         assert!(MotionRecord::from_json_bytes(b"{}").is_err());
         assert!(MotionRecord::from_npz_bytes(b"not a zip").is_err());
+    }
+
+    #[test]
+    fn records_that_do_not_fit_are_refused_by_the_writers_and_the_readers() {
+        let record = MotionRecord::of(&tiny_motion(3, 5));
+        let refused = |edit: &dyn Fn(&mut MotionRecord), says: &str| {
+            let mut bad = record.clone();
+            edit(&mut bad);
+            for error in [bad.to_json_bytes(), bad.to_npz_bytes()].map(Result::unwrap_err) {
+                assert!(matches!(error, PipelineError::Format { .. }), "{error}");
+                assert!(error.to_string().contains(says), "{error}");
+            }
+            bad
+        };
+        // A hand trimmed by one frame: indexing it by frame used to panic in the NPZ writer,
+        // and the JSON reader took it in.
+        let trimmed = refused(
+            &|r| {
+                r.right.keypoint_error_mm.pop();
+            },
+            "right.keypoint_error_mm has 2 frames, not 3",
+        );
+        let written_elsewhere = serde_json::to_vec(&trimmed).unwrap();
+        let error = MotionRecord::from_json_bytes(&written_elsewhere).unwrap_err();
+        assert!(error.to_string().contains("2 frames, not 3"), "{error}");
+        // serde_json would have written the NaN as null.
+        refused(
+            &|r| r.left.keypoints_m[1][4][2] = f32::NAN,
+            "left.keypoints_m holds NaN in frame 1",
+        );
+        refused(
+            &|r| {
+                r.right.joint_angles_rad[2].pop();
+            },
+            "right.joint_angles_rad has 22 values in frame 2, not 23",
+        );
+        refused(
+            &|r| r.right.contact_probabilities[1].push(0.5),
+            "right.contact_probabilities has 6 values in frame 1, not 5",
+        );
+        refused(&|r| r.fps = 0.0, "fps is 0, not positive");
     }
 
     #[test]
