@@ -56,7 +56,8 @@ pub(crate) fn check_drawn_path(path: &[[f64; 3]]) -> Result<Option<String>, Pipe
 /// must reach around the spot the pipeline moves the path's centre to, and what
 /// [`TRUSTED_PATH_REACH_M`] and [`ACCEPTED_PATH_REACH_M`] are compared with (a caller can check
 /// a path before asking for it). Unlike the length, it does not grow with back-and-forth
-/// strokes, which standing hands can repeat at will. 0 for an empty path.
+/// strokes, which standing hands can repeat at will. 0 for an empty path, NaN for one with a
+/// NaN or infinite coordinate (a reach of 0 there would read as a path well within range).
 pub fn drawn_path_reach_m(path: &[[f64; 3]]) -> f64 {
     let n = path.len() as f64;
     let centre: [f64; 3] = std::array::from_fn(|c| path.iter().map(|p| p[c]).sum::<f64>() / n);
@@ -67,7 +68,8 @@ pub fn drawn_path_reach_m(path: &[[f64; 3]]) -> f64 {
                 .hypot(p[1] - centre[1])
                 .hypot(p[2] - centre[2])
         })
-        .fold(0.0, f64::max)
+        // `f64::max` would drop the NaN distances of a non-finite path.
+        .fold(0.0, |reach, d| if d.is_nan() { d } else { reach.max(d) })
 }
 
 #[cfg(test)]
@@ -88,6 +90,12 @@ mod tests {
         // Repeating a stroke lengthens the path, not the reach.
         let repeated: Vec<[f64; 3]> = path.iter().cycle().take(40).copied().collect();
         assert!((drawn_path_reach_m(&repeated) - 0.3).abs() < 1e-12);
+        // A caller checking a broken path first must not read it as a short one.
+        assert!(drawn_path_reach_m(&[path[0], [f64::NAN, 1.0, 0.0], path[1]]).is_nan());
+        assert!(
+            drawn_path_reach_m(&[[f64::INFINITY, 0.0, 0.0], [f64::NEG_INFINITY, 0.0, 0.0]])
+                .is_nan()
+        );
     }
 
     #[test]
