@@ -103,12 +103,13 @@ impl Motion {
         measure_frames(&self.object, &self.object_poses, &hands)
     }
 
-    /// The object's peak speed and acceleration over the clip. A motion has no flight flags,
-    /// so every frame counts, as the evaluation measures generated trajectories.
+    /// The object's peak speed and acceleration over the clip (0 for both with fewer than
+    /// three frames, too few for central differences). A motion has no flight flags, so every
+    /// frame counts, as the evaluation measures generated trajectories.
     ///
     /// # Errors
     ///
-    /// [`MetricsError`] for a clip too short to differentiate or a non-finite pose.
+    /// [`MetricsError`] for a non-finite pose or a frame rate that is not positive.
     pub fn object_motion(&self) -> Result<ObjectMotion, MetricsError> {
         let centres: Vec<DVec3> = self.object_poses.iter().map(|p| p.translation).collect();
         ObjectMotion::of_track(&centres, &vec![false; centres.len()], self.fps)

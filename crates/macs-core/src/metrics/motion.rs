@@ -37,7 +37,7 @@ impl ObjectMotion {
     }
 
     /// The object motion of a track of centres (metres) with per-frame flight flags, e.g. a
-    /// sampled trajectory that is not a clip.
+    /// sampled trajectory that is not a clip (0 for both with fewer than three frames).
     ///
     /// # Errors
     /// [`MetricsError::InvalidFps`], [`MetricsError::SizeMismatch`] when the flags do not
