@@ -1,5 +1,7 @@
 //! Weights and solver settings of the fit (paper Eq. 15, defaults from its supplementary).
 
+use crate::error::FitError;
+
 /// Weights of the terms of Eq. 15.
 ///
 /// Distances enter the cost in **millimetres**: with the paper's weights, metres would let the
@@ -145,5 +147,151 @@ impl FitConfig {
             penetration_tolerance_mm: Some(PUSH_OUT_TOLERANCE_MM),
             ..Self::default()
         }
+    }
+
+    /// Whether every setting is one the solver can work with: weights, tolerances and margins
+    /// finite and not negative, a damping and a smoothing width above 0, a contact threshold
+    /// in 0–1 and at least one iteration from a fresh start. A NaN weight would make the
+    /// cost NaN, which stops the solver before its first step and returns the hands unfitted
+    /// with no error; a configuration read from a file can hold one.
+    ///
+    /// # Errors
+    ///
+    /// [`FitError::InvalidConfig`] naming the first setting that is not.
+    pub fn check(&self) -> Result<(), FitError> {
+        let invalid = |setting, value: f64, needs| FitError::InvalidConfig {
+            setting,
+            value,
+            needs,
+        };
+        let w = &self.weights;
+        let not_negative = [
+            ("weights.data", w.data),
+            ("weights.touch", w.touch),
+            ("weights.touch_normal", w.touch_normal),
+            ("weights.collision", w.collision),
+            ("weights.prior", w.prior),
+            ("weights.smoothness", w.smoothness),
+            ("relative_tolerance", self.relative_tolerance),
+            ("collision_margin_mm", self.collision_margin_mm),
+            (
+                "penetration_tolerance_mm",
+                self.penetration_tolerance_mm.unwrap_or(0.0),
+            ),
+        ];
+        if let Some((setting, value)) = not_negative
+            .into_iter()
+            .find(|(_, v)| !(v.is_finite() && *v >= 0.0))
+        {
+            return Err(invalid(setting, value, "a finite value of at least 0"));
+        }
+        let positive = [
+            ("initial_damping", self.initial_damping),
+            (
+                "smoothing_sigma_frames",
+                self.smoothing_sigma_frames.unwrap_or(1.0),
+            ),
+        ];
+        if let Some((setting, value)) = positive
+            .into_iter()
+            .find(|(_, v)| !(v.is_finite() && *v > 0.0))
+        {
+            return Err(invalid(setting, value, "a finite value above 0"));
+        }
+        let threshold = f64::from(self.contact_threshold);
+        if !(0.0..=1.0).contains(&threshold) {
+            return Err(invalid(
+                "contact_threshold",
+                threshold,
+                "a probability in 0–1",
+            ));
+        }
+        if self.max_fresh_iterations == 0 {
+            return Err(invalid("max_fresh_iterations", 0.0, "at least 1"));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_presets_pass_and_each_unusable_setting_is_named() {
+        for config in [
+            FitConfig::default(),
+            FitConfig::non_penetrating(),
+            FitConfig::pushed_out(),
+        ] {
+            config.check().unwrap();
+        }
+        let paper = FitConfig::default();
+        let refused = |config: FitConfig, setting: &str| {
+            let error = config.check().unwrap_err();
+            assert!(
+                matches!(error, FitError::InvalidConfig { setting: s, .. } if s == setting),
+                "{error}"
+            );
+        };
+        let weights = |weights: FitWeights| FitConfig { weights, ..paper };
+        refused(
+            weights(FitWeights {
+                data: f64::NAN,
+                ..paper.weights
+            }),
+            "weights.data",
+        );
+        refused(
+            weights(FitWeights {
+                collision: -0.8,
+                ..paper.weights
+            }),
+            "weights.collision",
+        );
+        refused(
+            FitConfig {
+                contact_threshold: 1.5,
+                ..paper
+            },
+            "contact_threshold",
+        );
+        refused(
+            FitConfig {
+                max_fresh_iterations: 0,
+                ..paper
+            },
+            "max_fresh_iterations",
+        );
+        refused(
+            FitConfig {
+                smoothing_sigma_frames: Some(0.0),
+                ..paper
+            },
+            "smoothing_sigma_frames",
+        );
+        refused(
+            FitConfig {
+                penetration_tolerance_mm: Some(f64::INFINITY),
+                ..paper
+            },
+            "penetration_tolerance_mm",
+        );
+        refused(
+            FitConfig {
+                initial_damping: 0.0,
+                ..paper
+            },
+            "initial_damping",
+        );
+        // Zero weights are ablations (the paper's fit without L_touch or L_col), not errors.
+        weights(FitWeights {
+            touch: 0.0,
+            collision: 0.0,
+            ..paper.weights
+        })
+        .check()
+        .unwrap();
     }
 }

@@ -8,6 +8,16 @@ pub enum FitError {
     /// The clip has no frames.
     #[error("the sequence has no frames")]
     EmptySequence,
+    /// A setting of the [`FitConfig`](crate::FitConfig) the solver cannot work with.
+    #[error("fit setting {setting} is {value}; it needs {needs}")]
+    InvalidConfig {
+        /// The setting's field name.
+        setting: &'static str,
+        /// Its value.
+        value: f64,
+        /// What it must be.
+        needs: &'static str,
+    },
     /// A per-frame input has another length than the keypoints.
     #[error("{what}: expected {expected} frames (one per keypoint frame), got {got}")]
     FrameCountMismatch {
@@ -48,9 +58,12 @@ pub enum FitError {
         /// 0 = left, 1 = right.
         hand: usize,
     },
-    /// An object pose is NaN, infinite or has a zero quaternion.
-    #[error("frame {frame}: the object pose is not a finite rigid transform")]
-    NonFiniteObjectPose {
+    /// An object pose is NaN or infinite, or its quaternion is not of unit length (a scaled
+    /// quaternion would scale and shear the object the hands are fitted to).
+    #[error(
+        "frame {frame}: the object pose is not a rigid transform (a finite translation and a unit quaternion)"
+    )]
+    InvalidObjectPose {
         /// Frame index.
         frame: usize,
     },

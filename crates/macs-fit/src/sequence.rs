@@ -41,12 +41,18 @@ pub struct FittedFrame {
 /// its keypoints (a fast throw, say) is refitted from a fresh palm alignment and the better
 /// result kept. The result does not depend on the thread count. No global state: it can run on
 /// a game's thread.
+///
+/// # Errors
+///
+/// [`FitError`] for a `config` that [`FitConfig::check`] refuses, or targets that are empty,
+/// not finite or of other lengths than the keypoints.
 pub fn fit_sequence(
     hands: &[HandModel; 2],
     object: Option<&Object>,
     targets: &SequenceTargets,
     config: &FitConfig,
 ) -> Result<Vec<FittedFrame>, FitError> {
+    config.check()?;
     validate(hands, object, targets)?;
     let (left, right) = rayon::join(
         || fit_hand(&hands[0], 0, object, targets, config),
@@ -260,10 +266,12 @@ fn validate(
                 got: targets.object_poses.len(),
             });
         }
-        if let Some(frame) = targets.object_poses.iter().position(|p| {
-            !p.translation.is_finite() || !p.rotation.is_finite() || p.rotation.length() < 1e-9
-        }) {
-            return Err(FitError::NonFiniteObjectPose { frame });
+        // 1e-3 leaves room for quaternions stored as f32 and renormalised, or not, by callers.
+        let rigid = |p: &RigidTransform| {
+            p.translation.is_finite() && (p.rotation.length() - 1.0).abs() <= 1e-3
+        };
+        if let Some(frame) = targets.object_poses.iter().position(|p| !rigid(p)) {
+            return Err(FitError::InvalidObjectPose { frame });
         }
     }
     Ok(())

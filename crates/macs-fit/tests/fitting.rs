@@ -525,6 +525,36 @@ fn bad_inputs_are_errors_and_the_solver_never_emits_nan() {
         fit_sequence(&hands, Some(&ball), &targets, &config),
         Err(FitError::VertexCountMismatch { .. })
     ));
+    // A NaN weight made the cost NaN and returned the hands unfitted, without an error.
+    let mut nan_weight = config;
+    nan_weight.weights.touch = f64::NAN;
+    let targets = SequenceTargets {
+        keypoints: vec![good],
+        ..SequenceTargets::default()
+    };
+    assert!(matches!(
+        fit_sequence(&hands, None, &targets, &nan_weight),
+        Err(FitError::InvalidConfig {
+            setting: "weights.touch",
+            ..
+        })
+    ));
+    // A quaternion scaled by 2 (an engine's unnormalised data) would scale the ball by 4.
+    let scaled = RigidTransform::new(DQuat::from_xyzw(0.0, 0.0, 0.0, 2.0), DVec3::ZERO);
+    for pose in [
+        scaled,
+        RigidTransform::new(DQuat::from_xyzw(0.0, 0.0, 0.0, 0.0), DVec3::ZERO),
+    ] {
+        let targets = SequenceTargets {
+            keypoints: vec![good; 2],
+            object_poses: vec![RigidTransform::IDENTITY, pose],
+            ..SequenceTargets::default()
+        };
+        assert!(matches!(
+            fit_sequence(&hands, Some(&ball), &targets, &config),
+            Err(FitError::InvalidObjectPose { frame: 1 })
+        ));
+    }
     // A degenerate mesh never becomes an object to fit against.
     let flat = TriMesh::new(vec![DVec3::ZERO, DVec3::X, DVec3::X * 2.0], vec![[0, 1, 2]]);
     assert!(flat.is_err());
