@@ -324,6 +324,14 @@ mod obj_file {
                         let index: i64 = position
                             .parse()
                             .map_err(|_| parse_error(number + 1, "bad face index"))?;
+                        if index == 0 {
+                            // Counted back from the vertices seen so far, 0 would name the
+                            // next vertex line: a 0-based exporter's mesh, silently rewired.
+                            return Err(parse_error(
+                                number + 1,
+                                "face index 0 (OBJ numbers vertices from 1)",
+                            ));
+                        }
                         indices.push(resolve(index, seen_vertices, vertex_count).ok_or(
                             MeshError::IndexOutOfRange {
                                 triangle: face,
@@ -672,6 +680,15 @@ mod gltf_file {
                 Some(accessor) => read_indices(&accessor, buffers)?,
                 None => (0..positions.len() as u32).collect(),
             };
+            // Checked here, per primitive: once offset into the merged vertices, an index
+            // past this primitive's own would land on the next primitive's.
+            if let Some(&index) = indices.iter().find(|&&i| i as usize >= positions.len()) {
+                return Err(LoadError::Mesh(crate::mesh::MeshError::IndexOutOfRange {
+                    triangle: self.triangles.len(),
+                    vertex: index,
+                    vertex_count: positions.len(),
+                }));
+            }
             let base = u32::try_from(self.positions.len())
                 .map_err(|_| parse_error("more than 2^32 vertices"))?;
             // A mirroring transform turns counter-clockwise into clockwise (glTF spec 3.7.4).
@@ -911,6 +928,9 @@ l 1 8
                 "{bad}"
             );
         }
+        // Index 0 with a vertex defined after the face, which a relative reading would take.
+        let zero = load("v 0 0 0\nv 1 0 0\nf 1 2 0\nv 0 1 0\n").unwrap_err();
+        assert!(zero.to_string().contains("line 3: face index 0"), "{zero}");
         assert!(matches!(
             load("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 x\n"),
             Err(LoadError::Parse { .. })
@@ -1127,6 +1147,28 @@ l 1 8
             let result = load_gltf_bytes(&glb(case, &bin), &LoadOptions::default());
             assert!(result.is_err(), "{case}");
         }
+        // A primitive of the cube's first four vertices whose indices reach the eight: merged
+        // with a second primitive, indices 4–7 would have joined that one's vertices.
+        let two = json
+            .replace(
+                r#""primitives":[{"attributes":{"POSITION":0},"indices":1,"mode":4}]"#,
+                r#""primitives":[{"attributes":{"POSITION":2},"indices":1,"mode":4},
+                                 {"attributes":{"POSITION":0},"indices":1,"mode":4}]"#,
+            )
+            .replace(
+                r#""count":36,"type":"SCALAR"}]"#,
+                r#""count":36,"type":"SCALAR"},
+                   {"bufferView":0,"componentType":5126,"count":4,"type":"VEC3",
+                    "min":[-0.5,-0.5,-0.5],"max":[0.5,0.5,0.5]}]"#,
+            );
+        assert!(two.contains(r#""POSITION":2"#) && two.contains(r#""count":4"#));
+        assert!(matches!(
+            load_gltf_bytes(&glb(&two, &bin), &LoadOptions::default()),
+            Err(LoadError::Mesh(MeshError::IndexOutOfRange {
+                vertex_count: 4,
+                ..
+            }))
+        ));
     }
 
     #[test]
