@@ -24,6 +24,10 @@ pub struct LoadOptions {
     /// Merge vertices at bit-identical positions ([`TriMesh::welded`]). On by default,
     /// because exporters split vertices at seams and a split mesh looks open to the queries.
     pub weld: bool,
+    /// Most vertices and triangles the file may make, each, before welding: a few kilobytes
+    /// of glTF can instance one mesh a million times. 2²⁴ by default (400 MB of positions),
+    /// far beyond any object two hands hold.
+    pub max_elements: usize,
 }
 
 impl Default for LoadOptions {
@@ -31,6 +35,7 @@ impl Default for LoadOptions {
         Self {
             scale: 1.0,
             weld: true,
+            max_elements: 1 << 24,
         }
     }
 }
@@ -119,6 +124,14 @@ pub enum LoadError {
         /// The feature.
         feature: String,
     },
+    /// The file makes more vertices or triangles than [`LoadOptions::max_elements`].
+    #[error("the mesh makes more than {max} {what}, the most LoadOptions::max_elements allows")]
+    TooLarge {
+        /// `"vertices"` or `"triangles"`.
+        what: &'static str,
+        /// The limit.
+        max: usize,
+    },
     /// [`LoadOptions::scale`] is not finite and positive.
     #[error("scale must be finite and positive, got {scale}")]
     InvalidScale {
@@ -173,7 +186,7 @@ pub fn load_gltf(path: impl AsRef<Path>, options: &LoadOptions) -> Result<TriMes
     let path = path.as_ref();
     let bytes = read_file(path)?;
     check_scale(options)?;
-    let (positions, triangles) = gltf_file::read(&bytes, path.parent())?;
+    let (positions, triangles) = gltf_file::read(&bytes, path.parent(), options.max_elements)?;
     finish(positions, triangles, options)
 }
 
@@ -181,7 +194,7 @@ pub fn load_gltf(path: impl AsRef<Path>, options: &LoadOptions) -> Result<TriMes
 /// URIs or the GLB chunk); an external one gives [`LoadError::MissingBuffer`].
 pub fn load_gltf_bytes(bytes: &[u8], options: &LoadOptions) -> Result<TriMesh, LoadError> {
     check_scale(options)?;
-    let (positions, triangles) = gltf_file::read(bytes, None)?;
+    let (positions, triangles) = gltf_file::read(bytes, None, options.max_elements)?;
     finish(positions, triangles, options)
 }
 
@@ -202,12 +215,22 @@ fn check_scale(options: &LoadOptions) -> Result<(), LoadError> {
     }
 }
 
+fn check_size(vertices: usize, triangles: usize, max: usize) -> Result<(), LoadError> {
+    for (what, count) in [("vertices", vertices), ("triangles", triangles)] {
+        if count > max {
+            return Err(LoadError::TooLarge { what, max });
+        }
+    }
+    Ok(())
+}
+
 /// Scales, validates and optionally welds the geometry a reader produced.
 fn finish(
     positions: Vec<DVec3>,
     triangles: Vec<[u32; 3]>,
     options: &LoadOptions,
 ) -> Result<TriMesh, LoadError> {
+    check_size(positions.len(), triangles.len(), options.max_elements)?;
     let positions = positions.into_iter().map(|p| p * options.scale).collect();
     let mesh = TriMesh::new(positions, triangles)?;
     Ok(if options.weld { mesh.welded() } else { mesh })
@@ -385,7 +408,7 @@ mod gltf_file {
     use gltf::mesh::{Mode, Semantic};
     use gltf::{Accessor, Document, Gltf};
 
-    use super::{LoadError, MeshFormat};
+    use super::{LoadError, MeshFormat, check_size};
 
     fn parse_error(message: impl Into<String>) -> LoadError {
         LoadError::Parse {
@@ -399,6 +422,7 @@ mod gltf_file {
     pub(super) fn read(
         bytes: &[u8],
         base: Option<&Path>,
+        max_elements: usize,
     ) -> Result<(Vec<DVec3>, Vec<[u32; 3]>), LoadError> {
         check_glb_framing(bytes)?;
         check_position_accessors(bytes)?;
@@ -421,6 +445,8 @@ mod gltf_file {
         for (mesh, transform) in placed_meshes(&document) {
             for primitive in mesh.primitives() {
                 out.add_primitive(&primitive, transform, &buffers)?;
+                // Per primitive, so that memory stops growing at the limit.
+                check_size(out.positions.len(), out.triangles.len(), max_elements)?;
             }
         }
         if out.triangles.is_empty() {
@@ -725,7 +751,6 @@ mod gltf_file {
     }
 
     /// The raw elements of an accessor, each `element_size` bytes, with every range checked.
-    /// An accessor without a buffer view is all zeros, per the spec.
     fn elements<'b>(
         accessor: &Accessor<'_>,
         buffers: &'b [Vec<u8>],
@@ -738,9 +763,14 @@ mod gltf_file {
             });
         }
         let count = accessor.count();
+        // Without sparse values such an accessor is all zeros by the spec: no surface, and a
+        // count of millions in a few bytes of JSON. (The `gltf` crate's validation refuses one
+        // today; this does not rely on it.)
         let Some(view) = accessor.view() else {
-            const ZEROS: [u8; 16] = [0; 16];
-            return Ok(vec![&ZEROS[..element_size.min(16)]; count.min(1 << 24)]);
+            return Err(parse_error(format!(
+                "accessor {} has no buffer view, so all its elements are zero",
+                accessor.index()
+            )));
         };
         let out_of_range = || parse_error(format!("accessor {} is out of range", accessor.index()));
         let buffer = buffers
@@ -1169,6 +1199,53 @@ l 1 8
                 ..
             }))
         ));
+    }
+
+    #[test]
+    fn files_that_make_more_elements_than_allowed_are_refused() {
+        let bin = cube_buffer();
+        // The cube placed twice: 16 vertices, 24 triangles.
+        let twice = cube_gltf(None, 4).replace(
+            r#"{"children":[1],"translation":[1,2,3]}"#,
+            r#"{"children":[1,2],"translation":[1,2,3]},{"mesh":0}"#,
+        );
+        let load = |json: &str, max_elements| {
+            let options = LoadOptions {
+                max_elements,
+                ..LoadOptions::default()
+            };
+            load_gltf_bytes(&glb(json, &bin), &options)
+        };
+        assert_eq!(load(&twice, 24).unwrap().triangles().len(), 24);
+        assert!(matches!(
+            load(&twice, 23),
+            Err(LoadError::TooLarge {
+                what: "triangles",
+                max: 23
+            })
+        ));
+        assert!(matches!(
+            load(&twice, 15),
+            Err(LoadError::TooLarge {
+                what: "vertices",
+                ..
+            })
+        ));
+        let obj = LoadOptions {
+            max_elements: 7,
+            ..LoadOptions::default()
+        };
+        assert!(matches!(
+            load_obj_bytes(CUBE_OBJ.as_bytes(), &obj),
+            Err(LoadError::TooLarge { .. })
+        ));
+        // Positions without a buffer view (zeros by the spec): 2^24 of them in a few bytes.
+        let viewless = cube_gltf(None, 4).replace(
+            r#"{"bufferView":0,"componentType":5126,"count":8,"#,
+            r#"{"componentType":5126,"count":16777216,"#,
+        );
+        assert!(viewless.contains("16777216"));
+        assert!(load(&viewless, 1 << 24).is_err());
     }
 
     #[test]
