@@ -330,14 +330,15 @@ impl Bvh {
 
     /// [`Bvh::nearest`] among the primitives within `radius` of `point` only: everything
     /// farther is pruned from the start, so asking "is anything within 5 mm?" costs a fraction
-    /// of a full query when the answer is no. `None` when nothing is that near.
+    /// of a full query when the answer is no. `None` when nothing is that near, and for a
+    /// negative or NaN radius (whose square would otherwise read as a positive one).
     pub fn nearest_within(
         &self,
         point: DVec3,
         radius: f64,
         mut distance_squared: impl FnMut(u32) -> f64,
     ) -> Option<Nearest> {
-        if self.is_empty() || radius.is_nan() {
+        if self.is_empty() || radius.is_nan() || radius < 0.0 {
             return None;
         }
         let mut best = Nearest {
@@ -404,7 +405,7 @@ impl Bvh {
     /// All primitives within `radius` of `point`, as `(id, squared distance)` sorted by id.
     ///
     /// `distance_squared` is as for [`Bvh::nearest`]; a primitive is reported when its
-    /// squared distance is at most `radius²`.
+    /// squared distance is at most `radius²`; none for a negative or NaN radius.
     pub fn within_radius(
         &self,
         point: DVec3,
@@ -413,7 +414,7 @@ impl Bvh {
     ) -> Vec<(u32, f64)> {
         let limit = radius * radius;
         let mut found = Vec::new();
-        if self.is_empty() || limit.is_nan() {
+        if self.is_empty() || radius.is_nan() || radius < 0.0 {
             return found;
         }
         self.visit(
@@ -673,6 +674,14 @@ mod tests {
                 .filter(|&(_, d)| d <= r * r)
                 .collect();
             assert_eq!(got, want);
+            // A negative radius holds nothing; its square would have found the same points.
+            let distance = |i: u32| points[i as usize].distance_squared(q);
+            assert!(bvh.within_radius(q, -r, distance).is_empty());
+            assert!(bvh.nearest_within(q, -r, distance).is_none());
+            assert_eq!(
+                bvh.nearest_within(q, r, distance).is_some(),
+                !want.is_empty()
+            );
         }
     }
 
