@@ -18,6 +18,10 @@ use crate::mesh::{MeshError, TriMesh};
 /// Most subdivision levels [`sphere`] accepts: level 8 is already 1.3 M triangles.
 pub const MAX_SPHERE_SUBDIVISIONS: u32 = 8;
 
+/// Most segments [`cylinder`] and [`cone`] accept: about 4 M triangles, and far below where
+/// their vertex indices would overflow `u32`.
+pub const MAX_ROUND_SEGMENTS: u32 = 1 << 20;
+
 /// Subdivision level of the default object sphere: 5120 triangles, and the faces of a
 /// 0.1 m sphere dip at most 0.114 mm inside the true sphere (1.14e-3 of the radius, measured
 /// in the tests; level 3 would be 0.45 mm), far below the 5 mm contact threshold.
@@ -35,13 +39,16 @@ pub enum ShapeError {
         /// The rejected value.
         value: f64,
     },
-    /// Too few segments around a round shape to enclose a volume.
-    #[error("{segments} segments is too few; at least {min} are needed")]
-    TooFewSegments {
+    /// Too few segments around a round shape to enclose a volume, or more than
+    /// [`MAX_ROUND_SEGMENTS`].
+    #[error("{segments} segments is outside {min}–{max}")]
+    SegmentsOutOfRange {
         /// Segments asked for.
         segments: u32,
         /// The minimum.
         min: u32,
+        /// The maximum.
+        max: u32,
     },
     /// More sphere subdivisions than [`MAX_SPHERE_SUBDIVISIONS`].
     #[error("{subdivisions} sphere subdivisions exceeds the maximum of {max}")]
@@ -66,10 +73,11 @@ fn check_length(name: &'static str, value: f64) -> Result<(), ShapeError> {
 }
 
 fn check_segments(segments: u32) -> Result<(), ShapeError> {
-    if segments >= 3 {
+    let (min, max) = (3, MAX_ROUND_SEGMENTS);
+    if (min..=max).contains(&segments) {
         Ok(())
     } else {
-        Err(ShapeError::TooFewSegments { segments, min: 3 })
+        Err(ShapeError::SegmentsOutOfRange { segments, min, max })
     }
 }
 
@@ -347,7 +355,12 @@ mod tests {
         ));
         assert!(matches!(
             cylinder(1.0, 1.0, 2),
-            Err(ShapeError::TooFewSegments { .. })
+            Err(ShapeError::SegmentsOutOfRange { .. })
+        ));
+        // u32::MAX would have allocated its ring before 2n overflowed.
+        assert!(matches!(
+            cone(1.0, 1.0, u32::MAX),
+            Err(ShapeError::SegmentsOutOfRange { .. })
         ));
         assert!(matches!(
             cone(1.0, 0.0, 8),
