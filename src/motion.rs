@@ -144,7 +144,8 @@ impl Motion {
     ///
     /// # Panics
     ///
-    /// If the motion has no frames, which [`Pipeline`](crate::Pipeline) never returns.
+    /// If the motion has no frames, or fewer fitted hands than object poses: neither comes
+    /// from [`Pipeline`](crate::Pipeline), only from editing the public fields.
     pub fn sample_at(&self, time_s: f64) -> MotionSample {
         let last = self.frame_count().saturating_sub(1);
         // `max` before `min`, not `clamp`: `f64::max` drops a NaN, `clamp` passes it on.

@@ -79,8 +79,10 @@ impl Object {
     /// An object from any mesh in metres, e.g. one from [`crate::object::load`].
     ///
     /// The mesh is used as given, in its own frame: recentre it first if the physics should
-    /// rotate it about its centre of mass. Signed distances need a closed mesh; check
-    /// [`TriMesh::topology`] when the source is untrusted.
+    /// rotate it about its centre of mass. Signed distances need a closed mesh wound outward:
+    /// when the source is untrusted, check [`TriMesh::topology`] and a positive
+    /// [`TriMesh::signed_volume`] (a mesh wound inside out passes the first and answers every
+    /// inside-or-outside question the wrong way round; `macs::Request` checks both).
     pub fn from_mesh(
         name: impl Into<String>,
         mesh: TriMesh,
