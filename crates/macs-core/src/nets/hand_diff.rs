@@ -30,7 +30,8 @@ use burn::tensor::{Device, Tensor};
 use serde::{Deserialize, Serialize};
 
 use super::weights::{
-    MAX_DIFFUSION_STEPS, MAX_DIFFUSION_WIDTH, NetworkConfig, check_groups, check_size,
+    MAX_CONV2D_WIDTH, MAX_DIFFUSION_STEPS, MAX_DIFFUSION_WIDTH, NetworkConfig, check_groups,
+    check_size,
 };
 use super::{
     FramePadding, HAND_CHANNELS, HandDataStats, TRAJ_CHANNELS, TrajDataStats, UNet1d, UNet1dConfig,
@@ -289,9 +290,11 @@ fn forward_conv2d(
 
 impl NetworkConfig for HandDiffConfig {
     fn check(&self) -> Result<(), String> {
-        let (HandArchitecture::Conv2d { base_channels }
-        | HandArchitecture::Temporal1d { base_channels }) = self.architecture;
-        check_size("base_channels", base_channels, MAX_DIFFUSION_WIDTH)?;
+        let (base_channels, max) = match self.architecture {
+            HandArchitecture::Conv2d { base_channels } => (base_channels, MAX_CONV2D_WIDTH),
+            HandArchitecture::Temporal1d { base_channels } => (base_channels, MAX_DIFFUSION_WIDTH),
+        };
+        check_size("base_channels", base_channels, max)?;
         check_groups(base_channels, self.norm_groups)?;
         check_size("diffusion_steps", self.diffusion_steps, MAX_DIFFUSION_STEPS)
     }

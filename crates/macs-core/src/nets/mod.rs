@@ -114,7 +114,7 @@ pub use unet1d::{UNet1d, UNet1dConfig};
 pub use unet2d::{UNet2d, UNet2dConfig};
 pub use vae1d::{Posterior, Vae1d, Vae1dConfig};
 pub use weights::{
-    MAX_DIFFUSION_STEPS, MAX_DIFFUSION_WIDTH, NetworkConfig, half_precision_weights, load_weights,
-    parse_config,
+    MAX_CONV2D_WIDTH, MAX_DIFFUSION_STEPS, MAX_DIFFUSION_WIDTH, MAX_PARAMETERS, NetworkConfig,
+    half_precision_weights, load_weights, parse_config,
 };
 pub(crate) use weights::{check_config, config_json};

@@ -159,10 +159,10 @@ impl RatioNet {
 
 impl NetworkConfig for RatioNetConfig {
     fn check(&self) -> Result<(), String> {
-        check_size("frames", self.frames, 10_000)?;
-        check_size("path_points", self.path_points, 10_000)?;
-        check_size("first_hidden", self.first_hidden, 8192)?;
-        check_size("second_hidden", self.second_hidden, 8192)
+        check_size("frames", self.frames, 2000)?;
+        check_size("path_points", self.path_points, 2000)?;
+        check_size("first_hidden", self.first_hidden, 2048)?;
+        check_size("second_hidden", self.second_hidden, 2048)
     }
 }
 

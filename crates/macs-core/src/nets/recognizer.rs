@@ -190,8 +190,8 @@ impl Recognizer {
 
 impl NetworkConfig for RecognizerConfig {
     fn check(&self) -> Result<(), String> {
-        check_size("hidden_channels", self.hidden_channels, 4096)?;
-        check_size("feature_dim", self.feature_dim, 4096)
+        check_size("hidden_channels", self.hidden_channels, 1024)?;
+        check_size("feature_dim", self.feature_dim, 1024)
     }
 }
 

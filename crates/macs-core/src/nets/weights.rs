@@ -33,9 +33,19 @@ pub trait NetworkConfig: DeserializeOwned {
     fn check(&self) -> Result<(), String>;
 }
 
-/// The widest UNet base width a config may ask for: 4× the shipped HandDiff's (about 50 M
-/// parameters for its 1D UNet), so a config file cannot make loading allocate gigabytes.
+/// The most parameters the largest config of any network may describe: 512 MB at f32 (the
+/// largest, a VAE-GAN baseline at its limits, has 81 M; the shipped networks 0.08–3.2 M). Each
+/// network's size limits keep its largest accepted config below it (a test builds every one
+/// at its limits), so that a hand-edited `config.json` cannot make loading allocate
+/// gigabytes before the weights are even read.
+pub const MAX_PARAMETERS: usize = 128 << 20;
+
+/// The widest 1D UNet base width a config may ask for: 4× the shipped HandDiff's.
 pub const MAX_DIFFUSION_WIDTH: usize = 512;
+
+/// The widest base width of HandDiff's 2D UNet, whose size grows with the square of it
+/// (8× the paper's C = 16).
+pub const MAX_CONV2D_WIDTH: usize = 128;
 
 /// The longest diffusion a config may ask for.
 pub const MAX_DIFFUSION_STEPS: usize = 10_000;
@@ -148,8 +158,119 @@ pub fn half_precision_weights<M: Module>(
 mod tests {
     use burn::tensor::Device;
 
+    use burn::module::Module;
+
     use super::*;
-    use crate::nets::{TrajDataStats, TrajDiffConfig};
+    use crate::nets::{
+        BaselineConfig, BaselineKind, BaselineTarget, ConNetConfig, ContactDataStats,
+        HandArchitecture, HandDataStats, HandDiffConfig, RatioNetConfig, RecognizerConfig,
+        RecognizerInput, TrajDataStats, TrajDiffConfig,
+    };
+
+    /// `widest` (every size at its limit) passes its check, one more of each is refused, and
+    /// the network it builds stays under [`MAX_PARAMETERS`].
+    fn within_budget<C: NetworkConfig + Clone, M: Module>(
+        widest: C,
+        one_more: &[&dyn Fn(C) -> C],
+        init: impl Fn(&C) -> M,
+    ) -> usize {
+        widest.check().unwrap();
+        for grow in one_more {
+            assert!(grow(widest.clone()).check().is_err(), "a limit moved");
+        }
+        let parameters = init(&widest).num_params();
+        assert!(parameters <= MAX_PARAMETERS, "{parameters} parameters");
+        parameters
+    }
+
+    #[test]
+    fn the_largest_config_of_every_network_stays_within_the_parameter_budget() {
+        let device = Device::flex();
+        let traj =
+            TrajDiffConfig::new(TrajDataStats::IDENTITY).with_base_channels(MAX_DIFFUSION_WIDTH);
+        within_budget(
+            traj,
+            &[&|c| c.with_base_channels(MAX_DIFFUSION_WIDTH + 8)],
+            |c| c.init(&device),
+        );
+        let hand = HandDiffConfig::new(HandDataStats::IDENTITY, TrajDataStats::IDENTITY);
+        for (architecture, max) in [
+            (HandArchitecture::TEMPORAL1D, MAX_DIFFUSION_WIDTH),
+            (HandArchitecture::CONV2D, MAX_CONV2D_WIDTH),
+        ] {
+            let widest = hand
+                .clone()
+                .with_architecture(architecture.with_base_channels(max));
+            within_budget(
+                widest,
+                &[&|c| {
+                    let wider = architecture.with_base_channels(max + 8);
+                    c.with_architecture(wider)
+                }],
+                |c| c.init(&device),
+            );
+        }
+        let contact = ConNetConfig::new(10_000, ContactDataStats::IDENTITY)
+            .with_hidden_channels(1024)
+            .with_kernel_size(31);
+        within_budget(
+            contact,
+            &[
+                &|c| ConNetConfig {
+                    vertex_count: c.vertex_count + 1,
+                    ..c
+                },
+                &|c| c.with_hidden_channels(1025),
+                &|c| c.with_kernel_size(32),
+            ],
+            |c| c.init(&device),
+        );
+        let ratio = RatioNetConfig::new()
+            .with_frames(2000)
+            .with_path_points(2000)
+            .with_first_hidden(2048)
+            .with_second_hidden(2048);
+        within_budget(
+            ratio,
+            &[
+                &|c| c.with_frames(2001),
+                &|c| c.with_path_points(2001),
+                &|c| c.with_first_hidden(2049),
+                &|c| c.with_second_hidden(2049),
+            ],
+            |c| c.init(&device),
+        );
+        let recognizer = RecognizerConfig::new(RecognizerInput::Both, ContactDataStats::IDENTITY)
+            .with_hidden_channels(1024)
+            .with_feature_dim(1024);
+        within_budget(
+            recognizer,
+            &[&|c| c.with_hidden_channels(1025), &|c| {
+                c.with_feature_dim(1025)
+            }],
+            |c| c.init(&device),
+        );
+        for target in [BaselineTarget::Trajectory, BaselineTarget::Hands] {
+            let baseline = BaselineConfig::new(
+                BaselineKind::VaeGan,
+                target,
+                TrajDataStats::IDENTITY,
+                HandDataStats::IDENTITY,
+            )
+            .with_base_channels(MAX_DIFFUSION_WIDTH)
+            .with_latent_channels(256)
+            .with_discriminator_channels(1024);
+            within_budget(
+                baseline,
+                &[
+                    &|c| c.with_base_channels(MAX_DIFFUSION_WIDTH + 8),
+                    &|c| c.with_latent_channels(257),
+                    &|c| c.with_discriminator_channels(1025),
+                ],
+                |c| c.init(&device),
+            );
+        }
+    }
 
     #[test]
     fn wrong_shapes_and_corrupt_bytes_are_named_errors() {
