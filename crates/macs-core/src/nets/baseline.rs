@@ -251,6 +251,8 @@ impl NetworkConfig for BaselineConfig {
     fn check(&self) -> Result<(), String> {
         check_size("base_channels", self.base_channels, MAX_DIFFUSION_WIDTH)?;
         check_groups(self.base_channels, self.generator().norm_groups)?;
+        self.traj_stats.check()?;
+        self.hand_stats.check()?;
         check_size("latent_channels", self.latent_channels, 256)?;
         check_size("discriminator_channels", self.discriminator_channels, 1024)?;
         check_size("reference_steps", self.reference_steps, MAX_DIFFUSION_STEPS)

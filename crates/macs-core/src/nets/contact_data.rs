@@ -49,6 +49,12 @@ impl ContactDataStats {
         keypoint_scale_m: 1.0,
     };
 
+    /// Whether these statistics could have come from data.
+    pub(crate) fn check(&self) -> Result<(), String> {
+        self.trajectory.check()?;
+        super::traj_data::check_stats("keypoint statistics", &[], &[self.keypoint_scale_m])
+    }
+
     /// The statistics of `clips` (the training split), accumulated in `f64`.
     ///
     /// # Errors

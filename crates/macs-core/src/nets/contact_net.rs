@@ -175,6 +175,7 @@ pub fn frame_probabilities(probabilities: Tensor<3>) -> Result<Vec<Vec<[Vec<f32>
 
 impl NetworkConfig for ConNetConfig {
     fn check(&self) -> Result<(), String> {
+        self.stats.check()?;
         check_size("vertex_count", self.vertex_count, 10_000)?;
         check_size("hidden_channels", self.hidden_channels, 1024)?;
         check_size("kernel_size", self.kernel_size, 31)

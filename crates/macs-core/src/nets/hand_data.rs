@@ -51,6 +51,11 @@ impl HandDataStats {
         scale_m: 1.0,
     };
 
+    /// Whether these statistics could have come from data.
+    pub(crate) fn check(&self) -> Result<(), String> {
+        super::traj_data::check_stats("keypoint statistics", &self.mean_m, &[self.scale_m])
+    }
+
     /// The statistics of `clips` (the training split), accumulated in `f64`.
     ///
     /// # Errors

@@ -295,6 +295,8 @@ impl NetworkConfig for HandDiffConfig {
             HandArchitecture::Temporal1d { base_channels } => (base_channels, MAX_DIFFUSION_WIDTH),
         };
         check_size("base_channels", base_channels, max)?;
+        self.hand_stats.check()?;
+        self.traj_stats.check()?;
         check_groups(base_channels, self.norm_groups)?;
         check_size("diffusion_steps", self.diffusion_steps, MAX_DIFFUSION_STEPS)
     }

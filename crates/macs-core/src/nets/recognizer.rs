@@ -190,6 +190,7 @@ impl Recognizer {
 
 impl NetworkConfig for RecognizerConfig {
     fn check(&self) -> Result<(), String> {
+        self.stats.check()?;
         check_size("hidden_channels", self.hidden_channels, 1024)?;
         check_size("feature_dim", self.feature_dim, 1024)
     }

@@ -46,6 +46,24 @@ pub struct TrajDataStats {
     pub vertex_scale_m: f32,
 }
 
+/// Means `what` are finite and scales at least [`MIN_SCALE_M`], as statistics computed from
+/// clips always are. A config file's zero scale would put every sample on the mean (or
+/// divide by it), a negative one mirror it, and neither is an error anywhere downstream.
+pub(crate) fn check_stats(what: &str, means: &[f32], scales: &[f32]) -> Result<(), String> {
+    if let Some(mean) = means.iter().find(|m| !m.is_finite()) {
+        return Err(format!("{what}: a mean of {mean} m"));
+    }
+    match scales
+        .iter()
+        .find(|s| !(s.is_finite() && **s >= MIN_SCALE_M))
+    {
+        Some(scale) => Err(format!(
+            "{what}: a scale of {scale} m, below the {MIN_SCALE_M} m any data gives"
+        )),
+        None => Ok(()),
+    }
+}
+
 impl TrajDataStats {
     /// No normalisation at all: for tests and for data already on unit scale.
     pub const IDENTITY: TrajDataStats = TrajDataStats {
@@ -53,6 +71,12 @@ impl TrajDataStats {
         translation_std_m: [1.0; 3],
         vertex_scale_m: 1.0,
     };
+
+    /// Whether these statistics could have come from data (see `check_stats`).
+    pub(crate) fn check(&self) -> Result<(), String> {
+        let scales = [self.translation_std_m.as_slice(), &[self.vertex_scale_m]].concat();
+        check_stats("trajectory statistics", &self.translation_mean_m, &scales)
+    }
 
     /// The statistics of `clips` (the training split), accumulated in `f64`.
     ///

@@ -143,6 +143,7 @@ impl NetworkConfig for TrajDiffConfig {
     fn check(&self) -> Result<(), String> {
         check_size("base_channels", self.base_channels, MAX_DIFFUSION_WIDTH)?;
         check_groups(self.base_channels, self.norm_groups)?;
+        self.stats.check()?;
         if !(self.mass_gain.is_finite() && self.mass_gain > 0.0) {
             return Err(format!(
                 "mass_gain must be finite and positive, not {}",

@@ -184,6 +184,52 @@ mod tests {
     }
 
     #[test]
+    fn statistics_no_data_could_give_are_refused() {
+        let still = TrajDataStats {
+            translation_std_m: [0.0; 3],
+            ..TrajDataStats::IDENTITY
+        };
+        let mirrored = HandDataStats {
+            scale_m: -0.09,
+            ..HandDataStats::IDENTITY
+        };
+        let blank = ContactDataStats {
+            keypoint_scale_m: 0.0,
+            ..ContactDataStats::IDENTITY
+        };
+        let lost = TrajDataStats {
+            translation_mean_m: [0.0, f32::NAN, 0.0],
+            ..TrajDataStats::IDENTITY
+        };
+        let refusals = [
+            TrajDiffConfig::new(still).check(),
+            HandDiffConfig::new(mirrored, TrajDataStats::IDENTITY).check(),
+            ConNetConfig::new(1336, blank).check(),
+            RecognizerConfig::new(RecognizerInput::Both, blank).check(),
+            BaselineConfig::new(
+                BaselineKind::Vae,
+                BaselineTarget::Trajectory,
+                lost,
+                HandDataStats::IDENTITY,
+            )
+            .check(),
+        ];
+        for (refusal, says) in refusals.into_iter().zip([
+            "trajectory statistics: a scale of 0 m",
+            "keypoint statistics: a scale of -0.09 m",
+            "keypoint statistics: a scale of 0 m",
+            "keypoint statistics: a scale of 0 m",
+            "trajectory statistics: a mean of NaN m",
+        ]) {
+            let reason = refusal.unwrap_err();
+            assert!(reason.contains(says), "{reason}");
+        }
+        TrajDiffConfig::new(TrajDataStats::IDENTITY)
+            .check()
+            .unwrap();
+    }
+
+    #[test]
     fn the_largest_config_of_every_network_stays_within_the_parameter_budget() {
         let device = Device::flex();
         let traj =
