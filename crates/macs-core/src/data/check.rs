@@ -166,7 +166,9 @@ pub(crate) fn reference_vertices(
     let limit = ROTATION_TOLERANCE * radius_m as f32 * 2.0;
     for (k, (s, e)) in stored.iter().zip(&expected).enumerate() {
         let distance = norm([s[0] - e[0], s[1] - e[1], s[2] - e[2]]);
-        if distance > limit {
+        // A radius past f32's range makes the limit infinite and the distance infinite or NaN:
+        // `distance > limit` alone would let every stored vertex pass.
+        if distance.is_nan() || !limit.is_finite() || distance > limit {
             return Err(DataError::bad_value(
                 member,
                 format!(
@@ -216,5 +218,10 @@ mod tests {
         assert!(orthonormal_6d("r", String::new, six).is_ok());
         assert!(orthonormal_6d("r", String::new, [1.0, 0.0, 0.0, 1.0, 0.0, 0.0]).is_err());
         assert!(orthonormal_6d("r", String::new, [2.0, 0.0, 0.0, 0.0, 1.0, 0.0]).is_err());
+
+        let stored = object_reference_vertices(six, 0.05);
+        assert!(reference_vertices("v", 0, stored, six, 0.05).is_ok());
+        // A radius past f32's range made the tolerance infinite: anything was taken.
+        assert!(reference_vertices("v", 0, stored, six, 1e39).is_err());
     }
 }

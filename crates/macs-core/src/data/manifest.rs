@@ -215,8 +215,12 @@ impl Manifest {
 /// made of plain names only (no `..`, `.`, root, drive or backslash), so that it cannot
 /// escape the directory and one file has one spelling.
 pub(super) fn check_relative_path(file: &str) -> Result<(), String> {
+    // Each part by itself as well: `components()` drops an inner `.`, which would give
+    // `clips/./a.npz` a second spelling of `clips/a.npz` past the duplicate check.
     let plain = !file.contains('\\')
-        && !file.split('/').any(str::is_empty)
+        && !file
+            .split('/')
+            .any(|part| part.is_empty() || part == "." || part == "..")
         && Path::new(file)
             .components()
             .all(|c| matches!(c, Component::Normal(_)));
@@ -294,6 +298,8 @@ mod tests {
             bad_file("clips/../../outside.npz"),
             bad_file("/etc/clip.npz"),
             bad_file("./clips/a.npz"),
+            // A second spelling of a listed clip, which `components()` alone let through.
+            bad_file("clips/./s0_m0.175_throw_t01.npz"),
             bad_file("clips//a.npz"),
             bad_file("clips\\a.npz"),
             bad_file("clips/a.json"),
