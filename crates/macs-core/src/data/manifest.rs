@@ -207,6 +207,23 @@ impl Manifest {
                 ));
             }
         }
+        // The unseen-subject test means nothing if training saw the subject.
+        let unseen: BTreeSet<u32> = self
+            .clips
+            .iter()
+            .filter(|c| c.split == Split::TestSubject)
+            .map(|c| c.subject)
+            .collect();
+        if let Some(clip) = self
+            .clips
+            .iter()
+            .find(|c| c.split != Split::TestSubject && unseen.contains(&c.subject))
+        {
+            return Err(format!(
+                "{}: subject {} has test_subject clips, so it must have no clips in another split",
+                clip.file, clip.subject
+            ));
+        }
         Ok(())
     }
 }
@@ -304,6 +321,22 @@ mod tests {
             bad_file("clips\\a.npz"),
             bad_file("clips/a.json"),
             bad_file("clips/s0_m0.175_throw_t01.npz"), // now listed twice
+            // Subject 0 trains, so it cannot also be the unseen subject.
+            Manifest {
+                clips: build_manifest()
+                    .clips
+                    .into_iter()
+                    .map(|c| ClipEntry {
+                        split: if c.take == 1 {
+                            Split::TestSubject
+                        } else {
+                            c.split
+                        },
+                        ..c
+                    })
+                    .collect(),
+                ..build_manifest()
+            },
             Manifest {
                 frames: 0,
                 ..build_manifest()
