@@ -59,6 +59,9 @@ pub(crate) fn check_drawn_path(path: &[[f64; 3]]) -> Result<Option<String>, Pipe
 /// strokes, which standing hands can repeat at will. 0 for an empty path, NaN for one with a
 /// NaN or infinite coordinate (a reach of 0 there would read as a path well within range).
 pub fn drawn_path_reach_m(path: &[[f64; 3]]) -> f64 {
+    if path.iter().flatten().any(|c| !c.is_finite()) {
+        return f64::NAN;
+    }
     let n = path.len() as f64;
     let centre: [f64; 3] = std::array::from_fn(|c| path.iter().map(|p| p[c]).sum::<f64>() / n);
     // `hypot` rather than a root of squares, which overflows for coordinates past 1e154.
@@ -68,8 +71,7 @@ pub fn drawn_path_reach_m(path: &[[f64; 3]]) -> f64 {
                 .hypot(p[1] - centre[1])
                 .hypot(p[2] - centre[2])
         })
-        // `f64::max` would drop the NaN distances of a non-finite path.
-        .fold(0.0, |reach, d| if d.is_nan() { d } else { reach.max(d) })
+        .fold(0.0, f64::max)
 }
 
 #[cfg(test)]
