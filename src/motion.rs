@@ -120,10 +120,23 @@ impl Motion {
     /// so generated and captured palm shares compare directly. `regions` gives each vertex's
     /// region (`HandRegion::of_vertices` of the hand template). A motion has no flight flags,
     /// so every frame counts as held.
-    pub fn region_contacts(&self, regions: &[HandRegion]) -> RegionContacts {
+    ///
+    /// # Errors
+    ///
+    /// [`MetricsError::SizeMismatch`] when `regions` has not one entry per vertex of the
+    /// fitted hands: a list from another template would otherwise be zipped short and
+    /// undercount without a word.
+    pub fn region_contacts(&self, regions: &[HandRegion]) -> Result<RegionContacts, MetricsError> {
         let mut counts = RegionContacts::default();
         for (frame, pose) in self.hands.iter().zip(&self.object_poses) {
             for vertices in &frame.vertices {
+                if vertices.len() != regions.len() {
+                    return Err(MetricsError::SizeMismatch {
+                        what: "hand regions (one per hand vertex)",
+                        expected: vertices.len(),
+                        got: regions.len(),
+                    });
+                }
                 let touching = touching(&self.object, pose, vertices);
                 for (region, _) in regions.iter().zip(touching).filter(|(_, t)| *t) {
                     match region {
@@ -134,7 +147,7 @@ impl Motion {
                 }
             }
         }
-        counts
+        Ok(counts)
     }
 
     /// The state at `time_s` seconds (clamped into the clip), interpolated between the two
@@ -210,5 +223,26 @@ mod tests {
         assert_eq!(at(99.0).hands, motion.hands[4].params);
         assert_eq!(at(f64::INFINITY).hands, motion.hands[4].params);
         assert_eq!(motion.sample_at(f64::NAN), at(0.0));
+    }
+
+    #[test]
+    fn region_contacts_count_touching_vertices_by_region_and_refuse_a_foreign_list() {
+        use macs_core::glam::DVec3;
+        use macs_core::hand::HandRegion;
+        let mut motion = tiny_motion(3, 0);
+        // Per hand: one vertex at the centre (inside), one a metre off, one 2 cm from the centre
+        // (inside the sphere of radius 10 cm).
+        for (frame, pose) in motion.hands.iter_mut().zip(&motion.object_poses) {
+            let c = pose.translation;
+            let vertices = vec![c, c + DVec3::Z, c + DVec3::new(0.0, 0.02, 0.0)];
+            frame.vertices = [vertices.clone(), vertices];
+        }
+        let regions = [HandRegion::Palm, HandRegion::Finger, HandRegion::Fingertip];
+        let counts = motion.region_contacts(&regions).unwrap();
+        // 3 frames × 2 hands.
+        assert_eq!((counts.palm, counts.finger, counts.fingertip), (6, 0, 6));
+        assert_eq!(counts.in_flight, 0);
+        let err = motion.region_contacts(&regions[..2]).unwrap_err();
+        assert!(err.to_string().contains("hand regions"), "{err}");
     }
 }

@@ -264,8 +264,9 @@ impl Pipeline {
     /// # Errors
     ///
     /// [`PipelineError::InvalidTrajectory`] when the poses and keypoints differ in length or
-    /// are empty, the mass and object errors of [`Pipeline::synthesize`], and the networks'
-    /// and the fit's.
+    /// are empty, [`PipelineError::Fit`] for a non-finite keypoint or an object pose that is
+    /// not rigid (checked before ConNet runs), the mass and object errors of
+    /// [`Pipeline::synthesize`], and the networks' and the fit's.
     pub fn complete(
         &self,
         request: &Request,
@@ -281,6 +282,8 @@ impl Pipeline {
                 ),
             });
         }
+        macs_fit::check_keypoints(&keypoints)?;
+        macs_fit::check_object_poses(&object_poses)?;
         let (object, warnings) = self.checked_object(request)?;
         let condition = request.condition();
         let mut clock = Stopwatch::start();

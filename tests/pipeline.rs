@@ -8,6 +8,7 @@ use std::sync::{Mutex, OnceLock};
 use macs::core::action::Action;
 use macs::core::glam::DVec3;
 use macs::core::metrics::{PlausibilityTally, counts_for_touch};
+use macs::fit::FitError;
 use macs::{Motion, Pipeline, PipelineError, Request, Stage};
 
 fn pipeline() -> &'static Pipeline {
@@ -80,6 +81,34 @@ fn completing_a_synthesis_from_its_own_poses_and_keypoints_gives_the_same_hands(
         .unwrap_err();
     assert!(
         matches!(error, PipelineError::InvalidTrajectory { .. }),
+        "{error}"
+    );
+    let mut stretched = motion.object_poses.clone();
+    stretched[3].rotation *= 2.0;
+    let error = pipeline()
+        .complete(&request, stretched, motion.keypoints.clone())
+        .unwrap_err();
+    assert!(
+        matches!(
+            error,
+            PipelineError::Fit(FitError::InvalidObjectPose { frame: 3 })
+        ),
+        "{error}"
+    );
+    let mut lost = motion.keypoints.clone();
+    lost[5][1][8].x = f64::NAN;
+    let error = pipeline()
+        .complete(&request, motion.object_poses.clone(), lost)
+        .unwrap_err();
+    assert!(
+        matches!(
+            error,
+            PipelineError::Fit(FitError::NonFiniteKeypoint {
+                frame: 5,
+                hand: 1,
+                keypoint: 8
+            })
+        ),
         "{error}"
     );
     let heavy = Request::new(1e9, Action::Move);

@@ -130,7 +130,7 @@ fn row(
         let relative = object_relative_keypoints(motion);
         our_bones.add_sequence(relative.view())?;
         our_acc.add_keypoint_tracks(relative.view(), motion.fps)?;
-        our_regions = our_regions + motion.region_contacts(regions);
+        our_regions = our_regions + motion.region_contacts(regions)?;
         our_peak += motion.object_motion()?.peak_held_acceleration_m_s2;
         tally.add_clip(
             &motion.measured_contacts()?,

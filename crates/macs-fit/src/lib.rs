@@ -19,7 +19,9 @@ pub use config::{FitConfig, FitWeights, PUSH_OUT_MARGIN_MM, PUSH_OUT_TOLERANCE_M
 pub use error::FitError;
 pub use frame::{FrameDiagnostics, FrameProblem, PlacedObject, initial_params};
 pub use normal_equations::{NormalEquations, ParamMatrix, ParamVector};
-pub use sequence::{FittedFrame, SequenceTargets, fit_sequence};
+pub use sequence::{
+    FittedFrame, SequenceTargets, check_keypoints, check_object_poses, fit_sequence,
+};
 pub use smoothing::smooth_sequence;
 
 pub use macs_core as core;

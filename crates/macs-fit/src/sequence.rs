@@ -213,16 +213,18 @@ fn follow_palm(
     }
 }
 
-fn validate(
-    hands: &[HandModel; 2],
-    object: Option<&Object>,
-    targets: &SequenceTargets,
-) -> Result<(), FitError> {
-    let frames = targets.keypoints.len();
-    if frames == 0 {
+/// What [`fit_sequence`] requires of the keypoints: at least one frame, every keypoint
+/// finite. Public so that a caller with a costly stage before the fit (the pipeline's ConNet)
+/// can refuse bad targets first.
+///
+/// # Errors
+///
+/// [`FitError::EmptySequence`] or [`FitError::NonFiniteKeypoint`].
+pub fn check_keypoints(keypoints: &[[[DVec3; KEYPOINT_COUNT]; 2]]) -> Result<(), FitError> {
+    if keypoints.is_empty() {
         return Err(FitError::EmptySequence);
     }
-    for (frame, pair) in targets.keypoints.iter().enumerate() {
+    for (frame, pair) in keypoints.iter().enumerate() {
         for (hand, keypoints) in pair.iter().enumerate() {
             if let Some(keypoint) = keypoints.iter().position(|k| !k.is_finite()) {
                 return Err(FitError::NonFiniteKeypoint {
@@ -233,6 +235,32 @@ fn validate(
             }
         }
     }
+    Ok(())
+}
+
+/// What [`fit_sequence`] requires of each object pose: a finite translation and a unit
+/// quaternion (to 1e-3, room for quaternions stored as f32 and renormalised, or not, by
+/// callers). A quaternion of length 2 would scale the object fourfold under the hands.
+///
+/// # Errors
+///
+/// [`FitError::InvalidObjectPose`] naming the first frame that fails.
+pub fn check_object_poses(object_poses: &[RigidTransform]) -> Result<(), FitError> {
+    let rigid =
+        |p: &RigidTransform| p.translation.is_finite() && (p.rotation.length() - 1.0).abs() <= 1e-3;
+    match object_poses.iter().position(|p| !rigid(p)) {
+        Some(frame) => Err(FitError::InvalidObjectPose { frame }),
+        None => Ok(()),
+    }
+}
+
+fn validate(
+    hands: &[HandModel; 2],
+    object: Option<&Object>,
+    targets: &SequenceTargets,
+) -> Result<(), FitError> {
+    check_keypoints(&targets.keypoints)?;
+    let frames = targets.keypoints.len();
     if !targets.contact_probabilities.is_empty() {
         if targets.contact_probabilities.len() != frames {
             return Err(FitError::FrameCountMismatch {
@@ -266,13 +294,7 @@ fn validate(
                 got: targets.object_poses.len(),
             });
         }
-        // 1e-3 leaves room for quaternions stored as f32 and renormalised, or not, by callers.
-        let rigid = |p: &RigidTransform| {
-            p.translation.is_finite() && (p.rotation.length() - 1.0).abs() <= 1e-3
-        };
-        if let Some(frame) = targets.object_poses.iter().position(|p| !rigid(p)) {
-            return Err(FitError::InvalidObjectPose { frame });
-        }
+        check_object_poses(&targets.object_poses)?;
     }
     Ok(())
 }
