@@ -274,10 +274,10 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
         println!("{}", serde_json::to_string_pretty(&summaries)?);
     } else {
         for summary in &summaries {
-            let state = if summary.finished {
-                "finished"
-            } else {
-                "stopped (run the same command again to resume)"
+            let state = match (summary.finished, args.restart) {
+                (true, _) => "finished",
+                (false, false) => "stopped (run the same command again to resume)",
+                (false, true) => "stopped (run the same command without --restart to resume)",
             };
             let losses: Vec<String> = summary
                 .last_losses

@@ -68,7 +68,8 @@ impl Checkpoint {
         ["model", "optimizer", "average"].map(|name| dir.join(format!("{name}-{step:08}.bpk")))
     }
 
-    /// Writes the checkpoint into `dir` and removes older state files.
+    /// Writes the checkpoint into `dir` and removes older state files, and the temporary
+    /// files of a save that a kill interrupted.
     pub(crate) fn save(&self, dir: &Path, state: &CheckpointState) -> Result<(), TrainError> {
         fs::create_dir_all(dir).map_err(io_error(dir))?;
         let [model, optimizer, average] = Self::files(dir, self.step);
@@ -85,7 +86,9 @@ impl Checkpoint {
         let keep = [model, optimizer, average];
         for entry in fs::read_dir(dir).map_err(io_error(dir))?.flatten() {
             let path = entry.path();
-            if path.extension().is_some_and(|e| e == "bpk") && !keep.contains(&path) {
+            let stale = path.extension().is_some_and(|e| e == "tmp")
+                || (path.extension().is_some_and(|e| e == "bpk") && !keep.contains(&path));
+            if stale {
                 fs::remove_file(&path).map_err(io_error(&path))?;
             }
         }

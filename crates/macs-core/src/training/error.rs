@@ -40,10 +40,20 @@ pub enum TrainError {
         /// What did not parse.
         reason: String,
     },
+    /// The folder holds trained weights but no checkpoint: a finished run whose checkpoint
+    /// was removed, or shipped weights. Training there would replace them.
+    #[error(
+        "{path} holds trained weights and no checkpoint to resume from; \
+         start over with --restart to replace them"
+    )]
+    WeightsWithoutCheckpoint {
+        /// The weights file.
+        path: PathBuf,
+    },
     /// The checkpoint belongs to another model or another run's settings.
     #[error(
         "the checkpoint in {dir} was made with a different {what}; \
-         pass --force to start over, or use the original settings"
+         start over with --restart, or use the original settings"
     )]
     Mismatch {
         /// The checkpoint directory.

@@ -39,4 +39,4 @@ pub use learning_rate::LearningRate;
 pub use loss_log::LossLog;
 pub use order::BatchOrder;
 pub use run::{RunSummary, StepReport, train};
-pub use settings::RunSettings;
+pub use settings::{MAX_BATCH_SIZE, MAX_LEARNING_RATE, RunSettings};

@@ -16,7 +16,7 @@ use super::error::io_error;
 use super::loss_log::LossRow;
 use super::{BatchOrder, Checkpoint, LossLog, RunSettings, TrainError};
 use crate::diffusion::NoiseSource;
-use crate::export::{WriteError, write_atomic};
+use crate::export::write_atomic;
 use crate::nets::{NetError, Trainable, check_config, config_json};
 use crate::seed::derive_seed;
 
@@ -65,18 +65,18 @@ pub struct RunSummary {
 /// `on_step` after every step; see the [module docs](super) for the files and determinism.
 ///
 /// Resumes from `out_dir/checkpoint` when there is one for the same model config and run
-/// settings; `restart` discards it instead. Returns early, with a checkpoint, once
-/// `settings.stop_after_s` has passed or `settings.stop_at_step` is reached; a later call
-/// continues. A run that has finished
-/// returns at once.
+/// settings; `restart` discards it instead, with the weights and `run.json` of the run it
+/// belonged to. Returns early, with a checkpoint, once `settings.stop_after_s` has passed or
+/// `settings.stop_at_step` is reached; a later call without `restart` continues. A run that
+/// has finished returns at once.
 ///
 /// # Errors
 ///
 /// [`TrainError::BadSettings`] / [`TrainError::NoExamples`], or a [`NetError::Config`] for a
 /// config no network can be built with, before anything is written;
 /// [`TrainError::Mismatch`] for a checkpoint of another model or run;
-/// [`TrainError::Write`] when `weights.bpk` exists without a checkpoint and `restart` is not
-/// given; [`TrainError::Step`] when a step fails or its loss is not finite (the last
+/// [`TrainError::WeightsWithoutCheckpoint`] when `weights.bpk` exists without a checkpoint
+/// and `restart` is not given; [`TrainError::Step`] when a step fails or its loss is not finite (the last
 /// checkpoint stays valid); I/O and record errors otherwise.
 pub fn train<T: Trainable>(
     task: &T,
@@ -94,11 +94,22 @@ pub fn train<T: Trainable>(
     let config_json = config_json(task.config())?;
     fs::create_dir_all(out_dir).map_err(io_error(out_dir))?;
     let checkpoint_dir = Checkpoint::dir(out_dir);
-    if restart && checkpoint_dir.exists() {
-        fs::remove_dir_all(&checkpoint_dir).map_err(io_error(&checkpoint_dir))?;
-    }
     let log_path = out_dir.join("losses.csv");
     let weights_path = out_dir.join("weights.bpk");
+    let summary_path = out_dir.join("run.json");
+    if restart {
+        // The old weights and summary go with the checkpoint: a restarted run that stops
+        // early would otherwise leave them beside the new config.json, which `pack` and the
+        // loaders would take for one network.
+        if checkpoint_dir.exists() {
+            fs::remove_dir_all(&checkpoint_dir).map_err(io_error(&checkpoint_dir))?;
+        }
+        for path in [&weights_path, &summary_path] {
+            if path.exists() {
+                fs::remove_file(path).map_err(io_error(path))?;
+            }
+        }
+    }
     let (mut model, mut optimizer, mut average, start, mut log, seconds_before) =
         match Checkpoint::load(&checkpoint_dir)? {
             Some((checkpoint, state)) => {
@@ -124,8 +135,8 @@ pub fn train<T: Trainable>(
                 let step = checkpoint.step;
                 (model, optimizer, average, step, log, checkpoint.seconds)
             }
-            None if !restart && weights_path.exists() => {
-                return Err(WriteError::AlreadyExists { path: weights_path }.into());
+            None if weights_path.exists() => {
+                return Err(TrainError::WeightsWithoutCheckpoint { path: weights_path });
             }
             None => {
                 let log = LossLog::new(task.loss_names());
@@ -244,10 +255,10 @@ pub fn train<T: Trainable>(
         last_losses,
     };
     let json = serde_json::to_vec_pretty(&summary).map_err(|error| TrainError::Corrupt {
-        path: out_dir.join("run.json"),
+        path: summary_path.clone(),
         reason: error.to_string(),
     })?;
-    write_atomic(&out_dir.join("run.json"), &json, true)?;
+    write_atomic(&summary_path, &json, true)?;
     Ok(summary)
 }
 
@@ -365,8 +376,12 @@ mod tests {
         let part = train(&task(0), &first, &resumed, false, &device, &mut |_| {}).unwrap();
         assert_eq!((part.steps_done, part.finished), (3, false));
         assert!(!resumed.join("weights.bpk").exists());
+        // What a kill in the middle of a checkpoint's write leaves; the next save clears it.
+        let leftover = Checkpoint::dir(&resumed).join(".model.bpk.999-0.tmp");
+        fs::write(&leftover, b"half").unwrap();
         let rest = train(&task(0), &settings(), &resumed, false, &device, &mut |_| {}).unwrap();
         assert_eq!((rest.resumed_from, rest.finished), (Some(3), true));
+        assert!(!leftover.exists());
 
         let curve = losses(&straight);
         assert_eq!(curve.len(), 6);
@@ -456,7 +471,12 @@ mod tests {
         fs::write(dir.path().join("weights.bpk"), b"earlier").unwrap();
         let short = RunSettings::new(1, 2, 0);
         let refused = train(&task(0), &short, dir.path(), false, &device, &mut |_| {});
-        assert!(matches!(refused, Err(TrainError::Write(_))));
+        let refused = refused.unwrap_err();
+        assert!(
+            matches!(refused, TrainError::WeightsWithoutCheckpoint { .. }),
+            "{refused}"
+        );
+        assert!(refused.to_string().contains("--restart"), "{refused}");
         train(&task(0), &short, dir.path(), true, &device, &mut |_| {}).unwrap();
         assert_ne!(
             fs::read(dir.path().join("weights.bpk")).unwrap(),
@@ -465,5 +485,53 @@ mod tests {
         let bad = RunSettings::new(0, 2, 0);
         let error = train(&task(0), &bad, dir.path(), false, &device, &mut |_| {});
         assert!(matches!(error, Err(TrainError::BadSettings { .. })));
+    }
+
+    /// A restart that stops early must not leave the old run's weights beside the new run's
+    /// config.json, where loading and `macs pack` would take them for one network.
+    #[test]
+    fn a_restart_that_stops_early_leaves_no_weights_of_the_old_run() {
+        let device = Device::flex().autodiff();
+        let dir = tempfile::tempdir().unwrap();
+        train(
+            &task(0),
+            &settings(),
+            dir.path(),
+            false,
+            &device,
+            &mut |_| {},
+        )
+        .unwrap();
+        let (weights, summary) = (dir.path().join("weights.bpk"), dir.path().join("run.json"));
+        assert!(weights.exists() && summary.exists());
+        let interrupted = RunSettings {
+            stop_at_step: Some(2),
+            ..settings()
+        };
+        let part = train(
+            &task(1),
+            &interrupted,
+            dir.path(),
+            true,
+            &device,
+            &mut |_| {},
+        )
+        .unwrap();
+        assert_eq!((part.steps_done, part.finished), (2, false));
+        assert!(!weights.exists(), "the old run's weights are left");
+        let config = fs::read_to_string(dir.path().join("config.json")).unwrap();
+        assert_eq!(config, config_json(task(1).config()).unwrap());
+        // The same command without restart then finishes the new run.
+        let rest = train(
+            &task(1),
+            &settings(),
+            dir.path(),
+            false,
+            &device,
+            &mut |_| {},
+        )
+        .unwrap();
+        assert_eq!((rest.resumed_from, rest.finished), (Some(2), true));
+        assert!(weights.exists());
     }
 }

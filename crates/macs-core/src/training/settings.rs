@@ -4,6 +4,12 @@ use serde::{Deserialize, Serialize};
 
 use super::{LearningRate, TrainError};
 
+/// The largest batch a run accepts (the shipped networks train on 32).
+pub const MAX_BATCH_SIZE: usize = 1024;
+
+/// The largest peak learning rate a run accepts (the default peak is 5e-4).
+pub const MAX_LEARNING_RATE: f64 = 1.0;
+
 /// How to train: steps, batch, seed, learning rate, and how often to checkpoint.
 ///
 /// `steps`, `batch_size`, `seed`, `learning_rate` and `ema_decay` define the run (a checkpoint only resumes
@@ -55,14 +61,22 @@ impl RunSettings {
     }
 
     /// Refuses settings that cannot describe a run.
+    ///
+    /// The batch size must be at most [`MAX_BATCH_SIZE`] and the peak learning rate at most
+    /// [`MAX_LEARNING_RATE`].
     pub(crate) fn check(&self) -> Result<(), TrainError> {
         let rate = &self.learning_rate;
         let reason = if self.steps == 0 {
             "steps must be at least 1"
-        } else if self.batch_size == 0 {
-            "the batch size must be at least 1"
-        } else if !(rate.peak.is_finite() && rate.peak > 0.0) {
-            "the learning rate must be positive and finite"
+        } else if !(1..=MAX_BATCH_SIZE).contains(&self.batch_size) {
+            // The top keeps a typo from asking for a batch vector of 2^64 entries (a panic)
+            // or activations no machine holds (an abort); the shipped runs use 32.
+            "the batch size must be 1–1024"
+        } else if !(rate.peak.is_finite() && rate.peak > 0.0 && rate.peak <= MAX_LEARNING_RATE) {
+            // Adam moves each weight by up to about the rate a step: above 1 there is no
+            // training left, and above f32's range the weights become infinite after a
+            // step whose loss (computed before it) still looked fine.
+            "the learning rate must be positive and at most 1"
         } else if !(0.0..=1.0).contains(&rate.floor_fraction) {
             "the learning-rate floor must be a fraction in [0, 1]"
         } else if self.ema_decay.is_some_and(|d| !(0.0..1.0).contains(&d)) {
@@ -117,13 +131,22 @@ mod tests {
                     .contains("checkpoint interval")
             );
         }
-        let mut fast = run.clone();
-        fast.learning_rate.peak = f64::NAN;
-        assert!(reason(fast).unwrap().contains("learning rate"));
-        assert!(
-            reason(RunSettings::new(10, 0, 0))
-                .unwrap()
-                .contains("batch size")
-        );
+        for peak in [f64::NAN, 0.0, 1.5, 1e39] {
+            let mut fast = run.clone();
+            fast.learning_rate.peak = peak;
+            assert!(reason(fast).unwrap().contains("learning rate"), "{peak}");
+        }
+        let mut top = run.clone();
+        top.learning_rate.peak = MAX_LEARNING_RATE;
+        assert_eq!(reason(top), None);
+        for batch in [0, MAX_BATCH_SIZE + 1, usize::MAX] {
+            assert!(
+                reason(RunSettings::new(10, batch, 0))
+                    .unwrap()
+                    .contains("batch size"),
+                "{batch}"
+            );
+        }
+        assert_eq!(reason(RunSettings::new(10, MAX_BATCH_SIZE, 0)), None);
     }
 }
