@@ -16,7 +16,9 @@ use crate::jobs::{Generator, Observer, Progress, Slot};
 use crate::mass_scale::{is_extrapolation, mass_slider};
 use crate::render::ViewFrame;
 use crate::scene::{ClipGeometry, Geometry, Overlays, drawn_path};
-use crate::settings::{DEFAULT_COMPARE_MASS_KG, ObjectChoice, Settings, format_mass};
+use crate::settings::{
+    DEFAULT_COMPARE_MASS_KG, ObjectChoice, ObjectSelector, Settings, format_mass,
+};
 use crate::timeline::{SPEEDS, Timeline};
 
 /// A motion on screen, and how long it took from the setting change to ready.
@@ -70,10 +72,13 @@ pub struct ViewerApp {
     pub(crate) shown: [Option<Shown>; 2],
     pub(crate) errors: [Option<String>; 2],
     pub(crate) timeline: Timeline,
-    camera: Option<OrbitCamera>,
+    camera: OrbitCamera,
+    /// Whether `camera` has been framed on a main motion since the start or the last F: until
+    /// one arrives (or when the first request fails) a default view still orbits and draws.
+    framed: bool,
     pub(crate) overlays: Overlays,
     pub(crate) drawing: Drawing,
-    mesh_path: String,
+    object_selector: ObjectSelector,
     export_path: String,
     overwrite: bool,
     notice: Option<String>,
@@ -97,11 +102,12 @@ impl ViewerApp {
                     .synthesize_observed(request, observe)
                     .map_err(|e| e.to_string())?;
                 let triangles = pipeline.hand_models().each_ref().map(|m| m.triangles());
-                Ok(Arc::new(ClipGeometry::new(Arc::new(motion), triangles)))
+                Ok(Arc::new(ClipGeometry::new(Arc::new(motion), triangles)?))
             };
             Generator::new(Box::new(synthesize), repaint)?
         };
         Ok(Self {
+            object_selector: ObjectSelector::new(&settings.object),
             timeline: Timeline::new(pipeline.frames(), macs::FPS),
             pipeline,
             generator,
@@ -109,14 +115,14 @@ impl ViewerApp {
             submitted: [None, None],
             shown: [None, None],
             errors: [None, None],
-            camera: None,
+            camera: unframed_camera(),
+            framed: false,
             overlays: Overlays::default(),
             drawing: Drawing {
                 active: false,
                 plane: DrawPlane::Horizontal { height_m: 1.1 },
                 path: PathDrawing::default(),
             },
-            mesh_path: String::new(),
             export_path: "motion.glb".into(),
             overwrite: false,
             notice: None,
@@ -165,7 +171,8 @@ impl ViewerApp {
     fn reframe(&mut self) {
         if let Some(shown) = &self.shown[0] {
             let (centre, radius) = shown.clip.bounds();
-            self.camera = Some(OrbitCamera::framing(centre, radius));
+            self.camera = OrbitCamera::framing(centre, radius);
+            self.framed = true;
         }
     }
 
@@ -203,7 +210,7 @@ impl ViewerApp {
                 self.drawing.active = !self.drawing.active;
             }
             if input.key_pressed(Key::F) {
-                self.camera = None;
+                self.framed = false;
             }
             if input.key_pressed(Key::K) {
                 self.overlays.skeleton = !self.overlays.skeleton;
@@ -282,8 +289,8 @@ impl ViewerApp {
     }
 
     fn object_selector(&mut self, ui: &mut Ui) {
-        let current = ObjectChoice::of(&self.settings.object);
-        let mut choice = current;
+        let selector = &mut self.object_selector;
+        let mut choice = selector.choice();
         egui::ComboBox::from_label("Object")
             .selected_text(choice.label())
             .show_ui(ui, |ui| {
@@ -291,18 +298,22 @@ impl ViewerApp {
                     ui.selectable_value(&mut choice, option, option.label());
                 }
             });
-        if choice != current && choice != ObjectChoice::Mesh {
-            self.settings.object = choice.shape("");
+        if choice != selector.choice()
+            && let Some(shape) = selector.pick(choice)
+        {
+            self.settings.object = shape;
         }
-        if choice == ObjectChoice::Mesh || current == ObjectChoice::Mesh {
+        if selector.choice() == ObjectChoice::Mesh {
             ui.horizontal(|ui| {
                 ui.add(
-                    egui::TextEdit::singleline(&mut self.mesh_path)
+                    egui::TextEdit::singleline(&mut selector.mesh_path)
                         .hint_text("path to .obj / .gltf / .glb")
                         .desired_width(170.0),
                 );
-                if ui.button("Load").clicked() && !self.mesh_path.trim().is_empty() {
-                    self.settings.object = ObjectChoice::Mesh.shape(&self.mesh_path);
+                if ui.button("Load").clicked()
+                    && let Some(shape) = selector.load()
+                {
+                    self.settings.object = shape;
                 }
             });
         }
@@ -373,6 +384,8 @@ impl ViewerApp {
         }
     }
 
+    /// Exports the main view's motion, and says which it was: after a failed or while a
+    /// running request, that is not what the settings ask for.
     fn export(&mut self, extension: &str) -> String {
         let Some(shown) = &self.shown[0] else {
             return "nothing to export yet".into();
@@ -384,7 +397,12 @@ impl ViewerApp {
             _ => MotionRecord::of(motion).write_json(&path, self.overwrite),
         };
         match written {
-            Ok(()) => format!("wrote {}", path.display()),
+            Ok(()) => format!(
+                "wrote {} ({}, seed {})",
+                path.display(),
+                Settings::label(&motion.request),
+                motion.request.seed
+            ),
             Err(e) => format!("export failed: {e}"),
         }
     }
@@ -510,12 +528,9 @@ impl ViewerApp {
         } else {
             vec![area]
         };
-        if self.camera.is_none() {
+        if !self.framed {
             self.reframe();
         }
-        let camera = self
-            .camera
-            .unwrap_or_else(|| OrbitCamera::framing(Vec3::new(0.0, 1.1, -0.4), 0.35));
         for (view, rect) in rects.into_iter().enumerate() {
             let response = ui.allocate_rect(rect, Sense::click_and_drag());
             self.view_input(&response, rect, view == 0);
@@ -524,8 +539,8 @@ impl ViewerApp {
             let geometry = self.geometry(slot);
             let focus = self.shown[slot as usize]
                 .as_ref()
-                .map_or(camera.target, |s| s.clip.bounds().0);
-            let frame = ViewFrame::new(view, &camera, aspect, geometry, focus);
+                .map_or(self.camera.target, |s| s.clip.bounds().0);
+            let frame = ViewFrame::new(view, &self.camera, aspect, geometry, focus);
             ui.painter()
                 .add(egui_wgpu::Callback::new_paint_callback(rect, frame));
             self.view_label(ui, rect, slot);
@@ -546,7 +561,12 @@ impl ViewerApp {
     }
 
     fn view_label(&self, ui: &Ui, rect: Rect, slot: Slot) {
-        let Some(request) = self.settings.request(slot) else {
+        let shown = self.shown[slot as usize].as_ref();
+        // The label names what is drawn: the settings may already ask for something else.
+        let Some(request) = shown
+            .map(|s| s.clip.motion().request.clone())
+            .or_else(|| self.settings.request(slot))
+        else {
             return;
         };
         let mut text = Settings::label(&request);
@@ -563,15 +583,8 @@ impl ViewerApp {
             Color32::WHITE,
         );
         let busy = !matches!(self.progress(slot), Progress::Idle);
-        let status = match (&self.shown[slot as usize], busy) {
-            (None, _) if self.errors[slot as usize].is_some() => {
-                Some("no motion: see the error on the left")
-            }
-            (None, _) => Some("synthesizing…"),
-            (Some(_), true) => Some("updating…"),
-            (Some(_), false) => None,
-        };
-        if let Some(status) = status {
+        let failed = self.errors[slot as usize].is_some();
+        if let Some(status) = view_status(shown.is_some(), busy, failed) {
             painter.text(
                 at + Vec2::new(0.0, 24.0),
                 Align2::LEFT_TOP,
@@ -583,10 +596,7 @@ impl ViewerApp {
     }
 
     fn view_input(&mut self, response: &Response, rect: Rect, main: bool) {
-        let camera = match &mut self.camera {
-            Some(camera) => camera,
-            None => return,
-        };
+        let camera = &mut self.camera;
         let drag = response.drag_delta();
         let delta = GVec2::new(drag.x, drag.y);
         let drawing = self.drawing.active && main;
@@ -673,6 +683,23 @@ impl eframe::App for ViewerApp {
     }
 }
 
+/// Where the view looks before any motion frames it: at the training sphere's usual place.
+fn unframed_camera() -> OrbitCamera {
+    OrbitCamera::framing(Vec3::new(0.0, 1.1, -0.4), 0.35)
+}
+
+/// The line under a view's label: whether what it draws is current. A failed request leaves
+/// the previous motion in view, which must not pass for the new one.
+fn view_status(shown: bool, busy: bool, failed: bool) -> Option<&'static str> {
+    match (shown, busy, failed) {
+        (false, true, _) | (false, false, false) => Some("synthesizing…"),
+        (true, true, _) => Some("updating…"),
+        (false, false, true) => Some("no motion: see the error on the left"),
+        (true, false, true) => Some("the previous motion: the new request failed (see the left)"),
+        (true, false, false) => None,
+    }
+}
+
 #[cfg(test)]
 #[allow(clippy::unwrap_used, clippy::expect_used)]
 mod tests {
@@ -684,5 +711,19 @@ mod tests {
         assert_eq!(to_ndc(rect.left_top(), rect), GVec2::new(-1.0, 1.0));
         assert_eq!(to_ndc(rect.right_bottom(), rect), GVec2::new(1.0, -1.0));
         assert_eq!(to_ndc(rect.center(), rect), GVec2::ZERO);
+    }
+
+    #[test]
+    fn a_view_left_on_the_previous_motion_after_a_failure_says_so() {
+        assert_eq!(view_status(true, false, false), None);
+        let stale = view_status(true, false, true).unwrap();
+        assert!(stale.contains("previous motion"), "{stale}");
+        assert_eq!(view_status(true, true, true), Some("updating…"));
+        assert_eq!(view_status(false, true, false), Some("synthesizing…"));
+        assert!(
+            view_status(false, false, true)
+                .unwrap()
+                .contains("no motion")
+        );
     }
 }

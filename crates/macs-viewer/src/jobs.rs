@@ -6,7 +6,9 @@
 //! dragging the mass slider never piles up work: the motion shown is always that of the last
 //! value, at most one pipeline stage plus one synthesis after the drag stops.
 
+use std::any::Any;
 use std::ops::ControlFlow;
+use std::panic::{self, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Condvar, Mutex, MutexGuard, PoisonError};
 use std::thread::JoinHandle;
@@ -207,7 +209,14 @@ fn work<T: Send>(shared: &Shared<T>, pool: &rayon::ThreadPool) {
             state.running = Some((slot, job.id, stage));
             ControlFlow::Continue(())
         };
-        let result = pool.install(|| (shared.synthesize)(&job.request, &observer));
+        // A panic in the synthesis would end this thread and leave the slot "running" for
+        // good, with every later request queued behind it: it becomes the job's error instead.
+        let result = pool.install(|| {
+            panic::catch_unwind(AssertUnwindSafe(|| {
+                (shared.synthesize)(&job.request, &observer)
+            }))
+            .unwrap_or_else(|payload| Err(panic_message(payload.as_ref())))
+        });
         let mut state = shared.lock();
         state.running = None;
         if !cancelled.load(Ordering::Relaxed) && state.latest[slot as usize] == job.id {
@@ -219,6 +228,16 @@ fn work<T: Send>(shared: &Shared<T>, pool: &rayon::ThreadPool) {
             (shared.notify)();
         }
     }
+}
+
+/// What a user is told of a synthesis that panicked: the panic's own text, when it has one.
+fn panic_message(payload: &(dyn Any + Send)) -> String {
+    let text = payload
+        .downcast_ref::<&str>()
+        .copied()
+        .or_else(|| payload.downcast_ref::<String>().map(String::as_str))
+        .unwrap_or("no message");
+    format!("the synthesis failed unexpectedly ({text}); please report it")
 }
 
 #[cfg(test)]
@@ -281,6 +300,21 @@ mod tests {
         );
         assert_eq!(generator.progress(Slot::Main), Progress::Idle);
         assert_eq!(counts[1].load(Ordering::SeqCst), 1);
+    }
+
+    #[test]
+    fn a_panicking_synthesis_becomes_an_error_and_the_worker_goes_on() {
+        let synthesize = |request: &Request, _: &Observer<'_>| {
+            assert!(request.mass_kg < 3.0, "too heavy for this stand-in");
+            Ok(request.mass_kg)
+        };
+        let mut generator = Generator::new(Box::new(synthesize), Box::new(|| {})).unwrap();
+        generator.submit(Slot::Main, Request::new(4.0, Action::Lift));
+        let error = wait_for(&generator, Slot::Main).result.unwrap_err();
+        assert!(error.contains("too heavy for this stand-in"), "{error}");
+        assert_eq!(generator.progress(Slot::Main), Progress::Idle);
+        generator.submit(Slot::Main, Request::new(2.0, Action::Lift));
+        assert_eq!(wait_for(&generator, Slot::Main).result, Ok(2.0));
     }
 
     #[test]

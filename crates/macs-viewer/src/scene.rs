@@ -130,9 +130,30 @@ pub struct ClipGeometry {
 /// face normal (a crease).
 const CREASE_COS: f64 = 0.9;
 
+/// The most object triangles the viewer draws. Un-indexed at 40 bytes a corner, a million fill
+/// 120 MB of vertices, which a buffer grown to the next power of two keeps inside the 256 MiB
+/// that wgpu's default limits allow; a larger scan would crash the renderer.
+pub const MAX_DRAWN_TRIANGLES: usize = 1_000_000;
+
+fn check_drawable(triangles: usize) -> Result<(), String> {
+    if triangles > MAX_DRAWN_TRIANGLES {
+        return Err(format!(
+            "the object has {triangles} triangles, and the viewer draws at most \
+             {MAX_DRAWN_TRIANGLES}: decimate the mesh, or use `macs generate`, which has no such \
+             limit"
+        ));
+    }
+    Ok(())
+}
+
 impl ClipGeometry {
     /// Prepares `motion`, whose hands are the meshes with `hand_triangles` (left, right).
-    pub fn new(motion: Arc<Motion>, hand_triangles: [&[[u32; 3]]; 2]) -> Self {
+    ///
+    /// # Errors
+    ///
+    /// A message for an object of more than [`MAX_DRAWN_TRIANGLES`] triangles.
+    pub fn new(motion: Arc<Motion>, hand_triangles: [&[[u32; 3]]; 2]) -> Result<Self, String> {
+        check_drawable(motion.object.mesh().triangles().len())?;
         let hands = motion
             .hands
             .iter()
@@ -150,7 +171,7 @@ impl ClipGeometry {
             })
             .collect();
         let (object_positions, object_normals) = render_mesh(motion.object.mesh());
-        Self {
+        Ok(Self {
             hands,
             hand_triangles: hand_triangles.map(<[_]>::to_vec),
             object_positions,
@@ -159,7 +180,7 @@ impl ClipGeometry {
             object: linear(OBJECT_SRGB),
             bounds: motion_bounds(&motion),
             motion,
-        }
+        })
     }
 
     /// The motion drawn.
@@ -324,6 +345,16 @@ mod tests {
     use macs::core::object::Object;
 
     use super::*;
+
+    #[test]
+    fn an_object_too_large_for_one_vertex_buffer_is_refused_with_its_size() {
+        assert!(check_drawable(MAX_DRAWN_TRIANGLES).is_ok());
+        let error = check_drawable(MAX_DRAWN_TRIANGLES + 1).unwrap_err();
+        assert!(error.contains("1000001 triangles"), "{error}");
+        // The cap's vertices, grown to a power of two, stay inside wgpu's default buffer limit.
+        let bytes = (MAX_DRAWN_TRIANGLES * 3 * std::mem::size_of::<Vertex>()) as u64;
+        assert!(bytes.next_power_of_two() <= egui_wgpu::wgpu::Limits::default().max_buffer_size);
+    }
 
     #[test]
     fn linear_colour_matches_the_srgb_transfer_function() {

@@ -147,6 +147,48 @@ impl ObjectChoice {
     }
 }
 
+/// The object selector's own state. It outlives a frame because choosing "load mesh…" changes
+/// nothing until a path is loaded: the choice has to stay on the mesh meanwhile, which the
+/// settings (still on the old shape) cannot remember.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ObjectSelector {
+    choice: ObjectChoice,
+    /// The path being typed; filled in when the viewer starts on a mesh.
+    pub mesh_path: String,
+}
+
+impl ObjectSelector {
+    /// A selector showing `shape`.
+    pub fn new(shape: &ObjectShape) -> Self {
+        let mesh_path = match shape {
+            ObjectShape::Mesh(path) => path.display().to_string(),
+            _ => String::new(),
+        };
+        Self {
+            choice: ObjectChoice::of(shape),
+            mesh_path,
+        }
+    }
+
+    /// What the selector shows.
+    pub fn choice(&self) -> ObjectChoice {
+        self.choice
+    }
+
+    /// Selects `choice`; a built-in shape takes effect at once (the shape returned), a mesh
+    /// only when [`ObjectSelector::load`] is asked for.
+    pub fn pick(&mut self, choice: ObjectChoice) -> Option<ObjectShape> {
+        self.choice = choice;
+        (choice != ObjectChoice::Mesh).then(|| choice.shape(""))
+    }
+
+    /// The mesh at the typed path, or `None` while no path is typed.
+    pub fn load(&self) -> Option<ObjectShape> {
+        (self.choice == ObjectChoice::Mesh && !self.mesh_path.trim().is_empty())
+            .then(|| ObjectChoice::Mesh.shape(&self.mesh_path))
+    }
+}
+
 #[cfg(test)]
 #[allow(clippy::unwrap_used, clippy::expect_used)]
 mod tests {
@@ -193,5 +235,24 @@ mod tests {
             ObjectChoice::Mesh.shape("  cup.obj "),
             ObjectShape::Mesh(PathBuf::from("cup.obj"))
         );
+    }
+
+    #[test]
+    fn choosing_a_mesh_waits_for_a_path_and_stays_chosen_meanwhile() {
+        let mut selector = ObjectSelector::new(&ObjectShape::Sphere);
+        assert_eq!(selector.pick(ObjectChoice::Mesh), None);
+        // The next frame still shows the mesh choice and its path field.
+        assert_eq!(selector.choice(), ObjectChoice::Mesh);
+        assert_eq!(selector.load(), None);
+        selector.mesh_path = " cup.obj ".into();
+        assert_eq!(
+            selector.load(),
+            Some(ObjectShape::Mesh(PathBuf::from("cup.obj")))
+        );
+        assert_eq!(selector.pick(ObjectChoice::Box), Some(ObjectShape::Box));
+        assert_eq!(selector.load(), None);
+        let started_on_a_mesh = ObjectSelector::new(&ObjectShape::Mesh("mug.glb".into()));
+        assert_eq!(started_on_a_mesh.choice(), ObjectChoice::Mesh);
+        assert_eq!(started_on_a_mesh.mesh_path, "mug.glb");
     }
 }
