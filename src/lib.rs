@@ -57,7 +57,9 @@ pub use drawn_path::{PathFormat, parse_drawn_path, read_drawn_path};
 pub use error::{PipelineError, describe};
 pub use motion::{Motion, MotionSample, StageTimings};
 pub use path_checks::{ACCEPTED_PATH_REACH_M, TRUSTED_PATH_REACH_M, drawn_path_reach_m};
-pub use pipeline::{ACCEPTED_MASS_KG, FPS, MAX_MASS_GUIDANCE, Pipeline, TRUSTED_MASS_KG};
+pub use pipeline::{
+    ACCEPTED_MASS_KG, FPS, MAX_MASS_GUIDANCE, Pipeline, TRUSTED_MASS_KG, check_mass,
+};
 pub use request::{ObjectShape, Request, SamplerChoice};
 pub use stage::Stage;
 

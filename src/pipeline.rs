@@ -33,6 +33,23 @@ pub const TRUSTED_MASS_KG: std::ops::RangeInclusive<f64> = 0.05..=10.0;
 /// mean nothing (and where a typo such as grams for kilograms usually lands).
 pub const ACCEPTED_MASS_KG: std::ops::RangeInclusive<f64> = 0.005..=100.0;
 
+/// Whether every synthesis would accept `mass_kg`: the check a front end (the viewer's
+/// `--mass`) makes before it opens a window, with the words a synthesis would use.
+///
+/// # Errors
+///
+/// [`PipelineError::InvalidMass`] for a mass that is not finite and positive,
+/// [`PipelineError::MassOutOfRange`] outside [`ACCEPTED_MASS_KG`].
+pub fn check_mass(mass_kg: f64) -> Result<(), PipelineError> {
+    if !(mass_kg.is_finite() && mass_kg > 0.0) {
+        return Err(PipelineError::InvalidMass { mass_kg });
+    }
+    if !ACCEPTED_MASS_KG.contains(&mass_kg) {
+        return Err(PipelineError::MassOutOfRange { mass_kg });
+    }
+    Ok(())
+}
+
 /// The strongest mass guidance a pipeline takes. Each step of a guided chain extrapolates
 /// w times the difference between the two TrajDiffs, and beyond some w the trajectory leaves
 /// anything hands were trained to follow. Measured with the fast sampler, one seed per
@@ -321,12 +338,7 @@ impl Pipeline {
     fn checked_object(&self, request: &Request) -> Result<(Object, Vec<String>), PipelineError> {
         let mut warnings = Vec::new();
         let mass_kg = request.mass_kg;
-        if !(mass_kg.is_finite() && mass_kg > 0.0) {
-            return Err(PipelineError::InvalidMass { mass_kg });
-        }
-        if !ACCEPTED_MASS_KG.contains(&mass_kg) {
-            return Err(PipelineError::MassOutOfRange { mass_kg });
-        }
+        check_mass(mass_kg)?;
         if !TRUSTED_MASS_KG.contains(&mass_kg) {
             warnings.push(format!(
                 "{mass_kg} kg is outside {}–{} kg, where the motion is checked to follow the mass (the networks were trained on {}–{} kg): it is an untested extrapolation",

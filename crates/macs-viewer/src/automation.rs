@@ -17,6 +17,11 @@ use crate::jobs::{Progress, Slot};
 /// Longest a script waits for its motions before giving up.
 const TIMEOUT: Duration = Duration::from_secs(300);
 
+/// How long a requested screenshot may take to arrive. egui drops the request without a word
+/// for a zero-sized window or a surface format it cannot read back, and the run must not wait
+/// for it for ever.
+const CAPTURE_TIMEOUT: Duration = Duration::from_secs(30);
+
 /// What a script reports when the window closes: a message, or why it failed.
 pub type Outcome = Arc<Mutex<Option<Result<String, String>>>>;
 
@@ -72,7 +77,8 @@ enum Phase {
     Waiting,
     /// Frames left to draw before capturing, so the view has settled on the frame.
     Settling(u32),
-    Requested,
+    /// The screenshot was asked for at this instant.
+    Requested(Instant),
 }
 
 /// `--screenshot`: wait for the motions, put the playhead on `frame`, capture the window.
@@ -97,12 +103,13 @@ impl ScreenshotPlan {
     }
 
     fn step(&mut self, app: &mut ViewerApp, ctx: &Context) {
-        if self.started.elapsed() > TIMEOUT && self.phase != Phase::Requested {
-            return finish(
-                &self.outcome,
-                ctx,
-                Err("timed out waiting for the motion".into()),
-            );
+        let timed_out = match self.phase {
+            Phase::Requested(at) => (at.elapsed() > CAPTURE_TIMEOUT)
+                .then_some("the window never delivered the screenshot it was asked for"),
+            _ => (self.started.elapsed() > TIMEOUT).then_some("timed out waiting for the motion"),
+        };
+        if let Some(message) = timed_out {
+            return finish(&self.outcome, ctx, Err(message.into()));
         }
         match self.phase {
             Phase::Waiting => match motions_ready(app) {
@@ -124,10 +131,10 @@ impl ScreenshotPlan {
                     ctx2.request_repaint();
                 });
                 ctx.send_viewport_cmd(ViewportCommand::Screenshot(callback));
-                self.phase = Phase::Requested;
+                self.phase = Phase::Requested(Instant::now());
             }
             Phase::Settling(n) => self.phase = Phase::Settling(n - 1),
-            Phase::Requested => {}
+            Phase::Requested(_) => {}
         }
     }
 }

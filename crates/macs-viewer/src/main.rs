@@ -56,9 +56,9 @@ struct Args {
     /// Overlays to start with, comma-separated: contacts, skeleton, path (default: path).
     #[arg(long, value_delimiter = ',', value_enum)]
     overlays: Option<Vec<OverlayArg>>,
-    /// Multisampling: 1 (off), 2, 4 or 8 samples per pixel. Default: 4 on a GPU, 1 on a
-    /// software renderer (Mesa's lavapipe or llvmpipe), which draws about twice as fast
-    /// without it.
+    /// Multisampling: 1 (off) or 4 samples per pixel, the counts WebGPU guarantees for the
+    /// window's formats. Default: 4 on a GPU, 1 on a software renderer (Mesa's lavapipe or
+    /// llvmpipe), which draws about twice as fast without it.
     #[arg(long, value_parser = parse_msaa)]
     msaa: Option<u16>,
     /// Start in compare mode with this second mass, kg.
@@ -67,8 +67,8 @@ struct Args {
     /// Render the window to this PNG and exit.
     #[arg(long)]
     screenshot: Option<PathBuf>,
-    /// The frame the screenshot shows.
-    #[arg(long, default_value_t = 45)]
+    /// The frame the screenshot shows (0 to the clip's last).
+    #[arg(long, default_value_t = 45, requires = "screenshot")]
     frame: usize,
     /// Window size in logical pixels, WIDTHxHEIGHT.
     #[arg(long, default_value = "1280x800", value_parser = parse_size)]
@@ -94,8 +94,9 @@ enum SamplerArg {
 
 fn parse_msaa(text: &str) -> Result<u16, String> {
     match text.trim().parse::<u16>() {
-        Ok(samples @ (1 | 2 | 4 | 8)) => Ok(samples),
-        _ => Err(format!("{text}: expected 1, 2, 4 or 8")),
+        Ok(samples @ (1 | 4)) => Ok(samples),
+        // 2 and 8 are adapter-specific: on lavapipe wgpu refuses them with a panic.
+        _ => Err(format!("{text}: expected 1 or 4")),
     }
 }
 
@@ -146,6 +147,13 @@ fn run(args: Args) -> anyhow::Result<String> {
                 path.display(),
                 parent.display()
             );
+        }
+        if path.is_dir() {
+            bail!("--screenshot {}: is a directory", path.display());
+        }
+        let last = pipeline.frames() - 1;
+        if args.frame > last {
+            bail!("--frame {}: the clip's frames are 0–{last}", args.frame);
         }
         Some(Script::Screenshot(ScreenshotPlan::new(
             path.clone(),
@@ -212,10 +220,8 @@ fn run(args: Args) -> anyhow::Result<String> {
 
 fn settings(args: &Args) -> anyhow::Result<Settings> {
     for (flag, mass) in [("--mass", Some(args.mass)), ("--compare", args.compare)] {
-        if let Some(mass) = mass
-            && !(mass.is_finite() && mass > 0.0)
-        {
-            bail!("{flag} {mass}: a mass must be finite and positive (kg)");
+        if let Some(mass) = mass {
+            macs::check_mass(mass).with_context(|| format!("{flag} {mass}"))?;
         }
     }
     let object = ObjectShape::named(&args.object).context("--object")?;

@@ -189,6 +189,11 @@ fn bad_arguments_fail_before_any_window_opens() {
         (vec!["--object", "no/such/mesh.obj"], "no such mesh file"),
         (vec!["--action", "juggle"], "juggle"),
         (vec!["--size", "10x10"], "200–8192"),
+        (vec!["--mass", "200"], "that can be synthesized"),
+        (vec!["--compare", "0.001"], "that can be synthesized"),
+        // 2 and 8 samples are adapter-specific; lavapipe's refusal was a wgpu panic.
+        (vec!["--msaa", "8"], "expected 1 or 4"),
+        (vec!["--frame", "5"], "--screenshot"),
     ] {
         let output = viewer().args(&args).env_remove("DISPLAY").output().unwrap();
         assert!(!output.status.success(), "{args:?}");
@@ -199,4 +204,21 @@ fn bad_arguments_fail_before_any_window_opens() {
     let output = viewer().arg("--screenshot").arg(&out).output().unwrap();
     assert!(!output.status.success());
     assert!(String::from_utf8_lossy(&output.stderr).contains("no directory"));
+    let shot = dir.path().join("shot.png");
+    for (args, expected) in [
+        (
+            vec!["--screenshot", dir.path().to_str().unwrap()],
+            "is a directory",
+        ),
+        (
+            vec!["--screenshot", shot.to_str().unwrap(), "--frame", "5000"],
+            "the clip's frames are 0–",
+        ),
+    ] {
+        let output = viewer().args(&args).env_remove("DISPLAY").output().unwrap();
+        assert!(!output.status.success(), "{args:?}");
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(stderr.contains(expected), "{args:?}: {stderr}");
+    }
+    assert!(!shot.exists());
 }

@@ -15,6 +15,12 @@ pub enum WriteError {
         /// The target path.
         path: PathBuf,
     },
+    /// The path is empty or names a directory: nothing a file could be written to.
+    #[error("cannot write to \"{}\": it names a directory, or no file at all", path.display())]
+    NotAFile {
+        /// The target path.
+        path: PathBuf,
+    },
     /// The directory the file should go in does not exist.
     #[error("the directory of {path} does not exist")]
     MissingDirectory {
@@ -40,6 +46,7 @@ static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
 /// one file system and is atomic), is synced, and is renamed over `path`. On any error the
 /// temporary file is removed. With `overwrite == false` an existing `path` is an error.
 pub fn write_atomic(path: &Path, bytes: &[u8], overwrite: bool) -> Result<(), WriteError> {
+    check_names_a_file(path)?;
     if !overwrite && path.exists() {
         return Err(WriteError::AlreadyExists {
             path: path.to_path_buf(),
@@ -70,6 +77,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8], overwrite: bool) -> Result<(), Wr
 /// let us write into (permissions, a read-only file system) fails at once and not after the
 /// synthesis. Nothing is left behind.
 pub fn check_writable(path: &Path) -> Result<(), WriteError> {
+    check_names_a_file(path)?;
     let temp = temporary_beside(path)?;
     fs::File::create(&temp)
         .and_then(|_| fs::remove_file(&temp))
@@ -77,6 +85,17 @@ pub fn check_writable(path: &Path) -> Result<(), WriteError> {
             path: path.to_path_buf(),
             source,
         })
+}
+
+/// An empty path, or one naming a directory, would otherwise get "already exists" or the
+/// operating system's "No such file or directory" for a file it never named.
+fn check_names_a_file(path: &Path) -> Result<(), WriteError> {
+    if path.file_name().is_none() || path.is_dir() {
+        return Err(WriteError::NotAFile {
+            path: path.to_path_buf(),
+        });
+    }
+    Ok(())
 }
 
 /// A hidden, unique file name in `path`'s directory, which must exist.
@@ -138,6 +157,18 @@ mod tests {
             check_writable(&path),
             Err(WriteError::MissingDirectory { .. })
         ));
+    }
+
+    #[test]
+    fn a_directory_or_an_empty_path_is_not_a_file_to_write() {
+        let dir = tempfile::tempdir().unwrap();
+        for path in [dir.path(), Path::new(""), Path::new("..")] {
+            for result in [write_atomic(path, b"x", true), check_writable(path)] {
+                let error = result.unwrap_err();
+                assert!(matches!(error, WriteError::NotAFile { .. }), "{error}");
+            }
+        }
+        assert_eq!(fs::read_dir(dir.path()).unwrap().count(), 0);
     }
 
     #[test]
