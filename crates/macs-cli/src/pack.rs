@@ -14,26 +14,54 @@ use macs::core::nets::{
 
 use crate::args::PackArgs;
 
-/// The network folders `macs train` writes, by the network they hold.
-const FOLDERS: [(&str, &str); 17] = [
-    ("traj", "traj"),
-    ("traj_no_mass", "traj"),
-    ("traj_no_vel", "traj"),
-    ("traj_no_acc", "traj"),
-    ("hand", "hand"),
-    ("hand_no_mass", "hand"),
-    ("hand_no_vel", "hand"),
-    ("hand_no_acc", "hand"),
-    ("contact", "contact"),
-    ("ratio", "ratio"),
-    ("recognizer_hands", "recognizer"),
-    ("recognizer_trajectory", "recognizer"),
-    ("recognizer_motion", "recognizer"),
-    ("vae_traj", "baseline"),
-    ("vae_hand", "baseline"),
-    ("vaegan_traj", "baseline"),
-    ("vaegan_hand", "baseline"),
+/// Which network a folder holds, for decoding its config.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Network {
+    Traj,
+    Hand,
+    Contact,
+    Ratio,
+    Recognizer,
+    Baseline,
+}
+
+/// The folders `macs train` writes, before any ablation suffix.
+const NETWORKS: [(&str, Network); 11] = [
+    ("traj", Network::Traj),
+    ("hand", Network::Hand),
+    ("contact", Network::Contact),
+    ("ratio", Network::Ratio),
+    ("recognizer_hands", Network::Recognizer),
+    ("recognizer_trajectory", Network::Recognizer),
+    ("recognizer_motion", Network::Recognizer),
+    ("vae_traj", Network::Baseline),
+    ("vae_hand", Network::Baseline),
+    ("vaegan_traj", Network::Baseline),
+    ("vaegan_hand", Network::Baseline),
 ];
+
+/// The ablation suffixes, in the order `macs train` appends them (`hand_no_mass_no_vel`).
+const ABLATIONS: [&str; 3] = ["_no_mass", "_no_vel", "_no_acc"];
+
+/// The network a folder of that name holds, or `None` for a name `macs train` never writes.
+fn network_of(folder: &str) -> Option<Network> {
+    NETWORKS.iter().find_map(|&(base, network)| {
+        let mut rest = folder.strip_prefix(base)?;
+        for suffix in ABLATIONS {
+            rest = rest.strip_prefix(suffix).unwrap_or(rest);
+        }
+        rest.is_empty().then_some(network)
+    })
+}
+
+/// One network, checked and halved, not yet written.
+struct Packed {
+    folder: String,
+    config: Vec<u8>,
+    f32_bytes: usize,
+    half: Vec<u8>,
+    run_json: Option<Vec<u8>>,
+}
 
 pub fn run(args: &PackArgs) -> anyhow::Result<()> {
     // Packing in place would replace the f32 weights, the only copy a later fine-tune or a
@@ -47,45 +75,117 @@ pub fn run(args: &PackArgs) -> anyhow::Result<()> {
         );
     }
     let device = Device::flex();
-    let mut packed = 0;
-    for (folder, network) in FOLDERS {
-        let from = args.from.join(folder);
-        if !from.join("weights.bpk").exists() {
-            continue;
-        }
-        let read = |file: &str| {
-            std::fs::read(from.join(file)).with_context(|| format!("reading {folder}/{file}"))
-        };
-        let (config, weights) = (read("config.json")?, read("weights.bpk")?);
-        let half = match network {
-            "traj" => half::<TrajDiffConfig, _>(&config, &weights, "traj", |c| c.init(&device))?,
-            "hand" => half::<HandDiffConfig, _>(&config, &weights, "hand", |c| c.init(&device))?,
-            "contact" => {
-                half::<ConNetConfig, _>(&config, &weights, "contact", |c| c.init(&device))?
-            }
-            "ratio" => half::<RatioNetConfig, _>(&config, &weights, "ratio", |c| c.init(&device))?,
-            "recognizer" => {
-                half::<RecognizerConfig, _>(&config, &weights, "recognizer", |c| c.init(&device))?
-            }
-            "baseline" => {
-                half::<BaselineConfig, _>(&config, &weights, "baseline", |c| c.init(&device))?
-            }
-            other => bail!("no packer for the {other} network"),
-        };
-        let to = args.out.join(folder);
-        std::fs::create_dir_all(&to).with_context(|| format!("creating {}", to.display()))?;
-        write_atomic(&to.join("config.json"), &config, true)?;
-        write_atomic(&to.join("weights.bpk"), &half, true)?;
-        copy_if_present(&from, &to, "run.json")?;
-        println!(
-            "{folder}: {:.1} MB → {:.1} MB",
-            weights.len() as f64 / 1e6,
-            half.len() as f64 / 1e6
-        );
-        packed += 1;
-    }
-    if packed == 0 {
+    // Every network is checked and encoded before anything is written: a folder that fails
+    // must not leave --out with some networks new and the rest old.
+    let packed = folders(&args.from)?
+        .into_iter()
+        .filter_map(|folder| pack(&args.from, folder, &device).transpose())
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    if packed.is_empty() {
         bail!("{} holds no trained network folders", args.from.display());
+    }
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    for network in &packed {
+        install(&args.out, network)?;
+        println!(
+            "{}: {:.1} MB → {:.1} MB",
+            network.folder,
+            network.f32_bytes as f64 / 1e6,
+            network.half.len() as f64 / 1e6
+        );
+    }
+    Ok(())
+}
+
+/// The sub-folders of `from`, by name.
+fn folders(from: &Path) -> anyhow::Result<Vec<String>> {
+    let entries = std::fs::read_dir(from).with_context(|| format!("reading {}", from.display()))?;
+    let mut names = Vec::new();
+    for entry in entries {
+        let entry = entry.with_context(|| format!("reading {}", from.display()))?;
+        if entry.path().is_dir() {
+            names.push(entry.file_name().to_string_lossy().into_owned());
+        }
+    }
+    names.sort();
+    Ok(names)
+}
+
+/// The network in `from/folder`, halved, or `None` (with a note where the user may have
+/// expected it) for a folder that holds no finished network.
+fn pack(from: &Path, folder: String, device: &Device) -> anyhow::Result<Option<Packed>> {
+    let dir = from.join(&folder);
+    let has_weights = dir.join("weights.bpk").is_file();
+    let Some(network) = network_of(&folder) else {
+        if has_weights {
+            eprintln!("note: {folder} is not a folder `macs train` writes; left out");
+        }
+        return Ok(None);
+    };
+    if !has_weights {
+        if dir.join("checkpoint").exists() {
+            eprintln!(
+                "note: {folder} is an unfinished training run (a checkpoint, no weights.bpk yet); \
+                 left out"
+            );
+        }
+        return Ok(None);
+    }
+    let read = |file: &str| {
+        std::fs::read(dir.join(file)).with_context(|| format!("reading {folder}/{file}"))
+    };
+    let (config, weights) = (read("config.json")?, read("weights.bpk")?);
+    let half = match network {
+        Network::Traj => half::<TrajDiffConfig, _>(&config, &weights, "traj", |c| c.init(device)),
+        Network::Hand => half::<HandDiffConfig, _>(&config, &weights, "hand", |c| c.init(device)),
+        Network::Contact => {
+            half::<ConNetConfig, _>(&config, &weights, "contact", |c| c.init(device))
+        }
+        Network::Ratio => half::<RatioNetConfig, _>(&config, &weights, "ratio", |c| c.init(device)),
+        Network::Recognizer => {
+            half::<RecognizerConfig, _>(&config, &weights, "recognizer", |c| c.init(device))
+        }
+        Network::Baseline => {
+            half::<BaselineConfig, _>(&config, &weights, "baseline", |c| c.init(device))
+        }
+    }
+    .with_context(|| format!("packing {folder}"))?;
+    let run_json = std::fs::read(dir.join("run.json")).ok();
+    Ok(Some(Packed {
+        folder,
+        config,
+        f32_bytes: weights.len(),
+        half,
+        run_json,
+    }))
+}
+
+/// Writes a network into a hidden folder beside its place and swaps it in whole, so that no
+/// reader ever finds one run's config.json beside another's weights.bpk, nor a run.json left
+/// from an earlier pack. A kill between the two renames leaves the network missing (which
+/// every reader reports), never mixed.
+fn install(out: &Path, network: &Packed) -> anyhow::Result<()> {
+    let target = out.join(&network.folder);
+    let hidden =
+        |what: &str| out.join(format!(".{}.{what}-{}", network.folder, std::process::id()));
+    let (staging, old) = (hidden("packing"), hidden("replaced"));
+    let context = || format!("writing {}", target.display());
+    if staging.exists() {
+        std::fs::remove_dir_all(&staging).with_context(context)?;
+    }
+    std::fs::create_dir_all(&staging).with_context(context)?;
+    write_atomic(&staging.join("config.json"), &network.config, true)?;
+    write_atomic(&staging.join("weights.bpk"), &network.half, true)?;
+    if let Some(run_json) = &network.run_json {
+        write_atomic(&staging.join("run.json"), run_json, true)?;
+    }
+    if target.exists() {
+        std::fs::rename(&target, &old).with_context(context)?;
+        std::fs::rename(&staging, &target).with_context(context)?;
+        std::fs::remove_dir_all(&old).with_context(context)?;
+    } else {
+        std::fs::rename(&staging, &target).with_context(context)?;
     }
     Ok(())
 }
@@ -103,9 +203,31 @@ fn half<C: NetworkConfig, M: Module>(
     Ok(half_precision_weights(model, name)?)
 }
 
-fn copy_if_present(from: &Path, to: &Path, file: &str) -> anyhow::Result<()> {
-    if let Ok(bytes) = std::fs::read(from.join(file)) {
-        write_atomic(&to.join(file), &bytes, true)?;
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_folder_train_writes_is_recognised_and_no_other() {
+        for (folder, network) in [
+            ("traj", Network::Traj),
+            ("traj_no_vel_no_acc", Network::Traj),
+            ("hand_no_mass_no_vel", Network::Hand),
+            ("vae_traj_no_mass", Network::Baseline),
+            ("vaegan_hand", Network::Baseline),
+            ("recognizer_motion", Network::Recognizer),
+            ("ratio", Network::Ratio),
+        ] {
+            assert_eq!(network_of(folder), Some(network), "{folder}");
+        }
+        for folder in [
+            "trajectory",
+            "traj_no_acc_no_vel",
+            "hand_copy",
+            "vae",
+            "checkpoint",
+        ] {
+            assert_eq!(network_of(folder), None, "{folder}");
+        }
     }
-    Ok(())
 }

@@ -77,6 +77,50 @@ fn trains_resumes_and_refuses_what_it_cannot_continue() {
     let after = std::fs::read(dir.path().join("runs/traj/weights.bpk")).unwrap();
     assert_eq!(before, after);
 
+    // A folder that fails to pack (a HandDiff folder holding TrajDiff's files) leaves --out
+    // unwritten, though other folders packed fine before it was reached.
+    let runs = dir.path().join("runs");
+    std::fs::create_dir_all(runs.join("hand")).unwrap();
+    for file in ["config.json", "weights.bpk"] {
+        std::fs::copy(runs.join("traj").join(file), runs.join("hand").join(file)).unwrap();
+    }
+    let (ok, _, stderr) = macs(dir.path(), &["pack", "--from", "runs", "--out", "packed2"]);
+    assert!(!ok && stderr.contains("packing hand"), "{stderr}");
+    assert!(!dir.path().join("packed2").exists());
+    // An unfinished run and a folder train never writes are left out, with a note; packing
+    // again replaces each network folder whole and leaves nothing hidden behind.
+    std::fs::remove_dir_all(runs.join("hand")).unwrap();
+    std::fs::create_dir_all(runs.join("ratio/checkpoint")).unwrap();
+    std::fs::create_dir_all(runs.join("traj_copy")).unwrap();
+    std::fs::copy(
+        runs.join("traj/weights.bpk"),
+        runs.join("traj_copy/weights.bpk"),
+    )
+    .unwrap();
+    let packed = dir.path().join("packed");
+    let first = std::fs::read(packed.join("traj/weights.bpk")).unwrap();
+    std::fs::write(packed.join("traj/stale.txt"), b"from before").unwrap();
+    let (ok, _, stderr) = macs(dir.path(), &["pack", "--from", "runs", "--out", "packed"]);
+    assert!(ok, "{stderr}");
+    assert!(
+        stderr.contains("ratio is an unfinished training run"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("traj_copy is not a folder"), "{stderr}");
+    assert_eq!(
+        std::fs::read(packed.join("traj/weights.bpk")).unwrap(),
+        first
+    );
+    assert!(!packed.join("traj/stale.txt").exists());
+    let mut names: Vec<String> = std::fs::read_dir(&packed)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["traj", "traj_no_vel"]);
+    std::fs::remove_dir_all(runs.join("ratio")).unwrap();
+    std::fs::remove_dir_all(runs.join("traj_copy")).unwrap();
+
     // One half of a baseline trains alone, at the width asked for; the width is refused
     // for a network that is not a baseline.
     let (ok, _, stderr) = macs(
