@@ -31,6 +31,14 @@ pub struct Checkpoint {
     pub config_json: String,
     /// The run settings it was made with.
     pub settings: RunSettings,
+    /// How many training examples the run saw ([`Trainable::examples`]): a network whose
+    /// config holds no data statistics (RatioNet) would otherwise resume on another dataset
+    /// without a word, its batch order indexing the new examples. A count, not a hash: two
+    /// datasets of one size pass. `None` in checkpoints written before it was recorded.
+    ///
+    /// [`Trainable::examples`]: crate::nets::Trainable::examples
+    #[serde(default)]
+    pub examples: Option<usize>,
 }
 
 /// The model and optimiser bytes of a checkpoint.
@@ -54,6 +62,7 @@ impl Checkpoint {
         seconds: f64,
         config_json: String,
         settings: RunSettings,
+        examples: usize,
     ) -> Self {
         Self {
             format_version: FORMAT_VERSION,
@@ -61,6 +70,7 @@ impl Checkpoint {
             seconds,
             config_json,
             settings,
+            examples: Some(examples),
         }
     }
 

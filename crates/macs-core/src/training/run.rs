@@ -123,6 +123,9 @@ pub fn train<T: Trainable>(
                 if !checkpoint.settings.same_run(settings) {
                     return Err(mismatch("run settings"));
                 }
+                if checkpoint.examples.is_some_and(|n| n != task.examples()) {
+                    return Err(mismatch("dataset (another number of examples)"));
+                }
                 let (model, optimizer, average) = restore(task, state, settings, device)?;
                 let mut log = LossLog::read(&log_path)?;
                 log.truncate(checkpoint.step);
@@ -172,7 +175,13 @@ pub fn train<T: Trainable>(
                 .transpose()?,
         };
         write_atomic(&log_path, log.to_csv().as_bytes(), true)?;
-        let checkpoint = Checkpoint::new(step, seconds, config_json.clone(), settings.clone());
+        let checkpoint = Checkpoint::new(
+            step,
+            seconds,
+            config_json.clone(),
+            settings.clone(),
+            task.examples(),
+        );
         checkpoint.save(&checkpoint_dir, &state)
     };
     while step < settings.steps {
@@ -428,6 +437,41 @@ mod tests {
                 ..
             })
         ));
+        // A checkpoint of another number of examples (as another dataset would give a
+        // network whose config holds no data statistics) is refused; one written before the
+        // count was recorded still resumes.
+        let state = Checkpoint::dir(&straight).join("state.json");
+        let recorded = fs::read_to_string(&state).unwrap();
+        assert!(recorded.contains("\"examples\": 5"), "{recorded}");
+        fs::write(
+            &state,
+            recorded.replace("\"examples\": 5", "\"examples\": 99"),
+        )
+        .unwrap();
+        let refused = train(
+            &task(0),
+            &settings(),
+            &straight,
+            false,
+            &device,
+            &mut |_| {},
+        );
+        let refused = refused.unwrap_err();
+        assert!(
+            refused.to_string().contains("different dataset"),
+            "{refused}"
+        );
+        fs::write(&state, recorded.replace(",\n  \"examples\": 5", "")).unwrap();
+        assert!(!fs::read_to_string(&state).unwrap().contains("examples"));
+        train(
+            &task(0),
+            &settings(),
+            &straight,
+            false,
+            &device,
+            &mut |_| {},
+        )
+        .unwrap();
     }
 
     /// Every network's constructor asserts what Burn asserts (`--baseline-width 30` used to
