@@ -13,44 +13,19 @@ use macs::core::nets::{
 };
 
 use crate::args::PackArgs;
-
-/// Which network a folder holds, for decoding its config.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Network {
-    Traj,
-    Hand,
-    Contact,
-    Ratio,
-    Recognizer,
-    Baseline,
-}
-
-/// The folders `macs train` writes, before any ablation suffix.
-const NETWORKS: [(&str, Network); 11] = [
-    ("traj", Network::Traj),
-    ("hand", Network::Hand),
-    ("contact", Network::Contact),
-    ("ratio", Network::Ratio),
-    ("recognizer_hands", Network::Recognizer),
-    ("recognizer_trajectory", Network::Recognizer),
-    ("recognizer_motion", Network::Recognizer),
-    ("vae_traj", Network::Baseline),
-    ("vae_hand", Network::Baseline),
-    ("vaegan_traj", Network::Baseline),
-    ("vaegan_hand", Network::Baseline),
-];
-
-/// The ablation suffixes, in the order `macs train` appends them (`hand_no_mass_no_vel`).
-const ABLATIONS: [&str; 3] = ["_no_mass", "_no_vel", "_no_acc"];
+use crate::train::{NO_MASS_SUFFIX, Network, WITHOUT_SUFFIXES};
 
 /// The network a folder of that name holds, or `None` for a name `macs train` never writes.
 fn network_of(folder: &str) -> Option<Network> {
-    NETWORKS.iter().find_map(|&(base, network)| {
-        let mut rest = folder.strip_prefix(base)?;
-        for suffix in ABLATIONS {
+    let suffixes = std::iter::once(NO_MASS_SUFFIX).chain(WITHOUT_SUFFIXES.map(|(_, s)| s));
+    Network::ALL.into_iter().find(|network| {
+        let Some(mut rest) = folder.strip_prefix(network.folder()) else {
+            return false;
+        };
+        for suffix in suffixes.clone() {
             rest = rest.strip_prefix(suffix).unwrap_or(rest);
         }
-        rest.is_empty().then_some(network)
+        rest.is_empty()
     })
 }
 
@@ -143,10 +118,10 @@ fn pack(from: &Path, folder: String, device: &Device) -> anyhow::Result<Option<P
             half::<ConNetConfig, _>(&config, &weights, "contact", |c| c.init(device))
         }
         Network::Ratio => half::<RatioNetConfig, _>(&config, &weights, "ratio", |c| c.init(device)),
-        Network::Recognizer => {
+        Network::Recognizer(_) => {
             half::<RecognizerConfig, _>(&config, &weights, "recognizer", |c| c.init(device))
         }
-        Network::Baseline => {
+        Network::Baseline(..) => {
             half::<BaselineConfig, _>(&config, &weights, "baseline", |c| c.init(device))
         }
     }
@@ -209,13 +184,19 @@ mod tests {
 
     #[test]
     fn every_folder_train_writes_is_recognised_and_no_other() {
+        use macs::core::nets::BaselineKind::{Vae, VaeGan};
+        use macs::core::nets::BaselineTarget::{Hands, Trajectory};
+        use macs::core::nets::RecognizerInput;
         for (folder, network) in [
             ("traj", Network::Traj),
             ("traj_no_vel_no_acc", Network::Traj),
             ("hand_no_mass_no_vel", Network::Hand),
-            ("vae_traj_no_mass", Network::Baseline),
-            ("vaegan_hand", Network::Baseline),
-            ("recognizer_motion", Network::Recognizer),
+            ("vae_traj_no_mass", Network::Baseline(Vae, Trajectory)),
+            ("vaegan_hand", Network::Baseline(VaeGan, Hands)),
+            (
+                "recognizer_motion",
+                Network::Recognizer(RecognizerInput::Both),
+            ),
             ("ratio", Network::Ratio),
         ] {
             assert_eq!(network_of(folder), Some(network), "{folder}");

@@ -12,7 +12,7 @@ use macs::core::nets::{
     ConNetConfig, ContactDataStats, ContactTraining, FramePadding, HandArchitecture, HandDataStats,
     HandDiffConfig, HandLossWeights, HandTraining, RatioNetConfig, RatioTraining, RecognizerConfig,
     RecognizerInput, RecognizerTraining, Trainable, TrajDataStats, TrajDiffConfig, TrajLossWeights,
-    TrajTraining,
+    TrajTraining, baseline_network_name,
 };
 use macs::core::training::{LossLog, RunSettings, RunSummary, StepReport, train};
 
@@ -25,9 +25,9 @@ use crate::args::{
 use crate::clips::load_clips;
 use crate::plot::plot_losses;
 
-/// One network of the cascade.
+/// One network `macs train` trains: the cascade's, the recognisers and the baselines.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Network {
+pub(crate) enum Network {
     Traj,
     Hand,
     Contact,
@@ -36,7 +36,40 @@ enum Network {
     Baseline(BaselineKind, BaselineTarget),
 }
 
+/// What an ablation appends to its network's folder name, in this order
+/// (`hand_no_mass_no_vel`): `--no-mass`, then the loss terms of `--without`.
+pub(crate) const NO_MASS_SUFFIX: &str = "_no_mass";
+pub(crate) const WITHOUT_SUFFIXES: [(LossTermArg, &str); 2] =
+    [(LossTermArg::Vel, "_no_vel"), (LossTermArg::Acc, "_no_acc")];
+
 impl Network {
+    /// Every network, one per folder `macs train` writes (before any ablation suffix).
+    pub(crate) const ALL: [Network; 11] = [
+        Network::Traj,
+        Network::Hand,
+        Network::Contact,
+        Network::Ratio,
+        Network::Recognizer(RecognizerInput::Hands),
+        Network::Recognizer(RecognizerInput::Trajectory),
+        Network::Recognizer(RecognizerInput::Both),
+        Network::Baseline(BaselineKind::Vae, Trajectory),
+        Network::Baseline(BaselineKind::Vae, Hands),
+        Network::Baseline(BaselineKind::VaeGan, Trajectory),
+        Network::Baseline(BaselineKind::VaeGan, Hands),
+    ];
+
+    /// The folder the network trains into, its training task's name.
+    pub(crate) fn folder(self) -> &'static str {
+        match self {
+            Network::Traj => "traj",
+            Network::Hand => "hand",
+            Network::Contact => "contact",
+            Network::Ratio => "ratio",
+            Network::Recognizer(input) => input.network_name(),
+            Network::Baseline(kind, target) => baseline_network_name(kind, target),
+        }
+    }
+
     fn of(model: ModelArg) -> Vec<Network> {
         match model {
             ModelArg::Traj => vec![Network::Traj],
@@ -318,9 +351,9 @@ fn run_task<T: Trainable>(
 ) -> anyhow::Result<RunSummary> {
     let mut name = task.name().to_owned();
     if args.no_mass {
-        name.push_str("_no_mass");
+        name.push_str(NO_MASS_SUFFIX);
     }
-    for (term, suffix) in [(LossTermArg::Vel, "_no_vel"), (LossTermArg::Acc, "_no_acc")] {
+    for (term, suffix) in WITHOUT_SUFFIXES {
         if args.without.contains(&term) {
             name.push_str(suffix);
         }

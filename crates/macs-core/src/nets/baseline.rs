@@ -81,6 +81,18 @@ impl BaselineTarget {
     }
 }
 
+/// The name of a trained baseline, its folder among the weights (`vae_traj` … `vaegan_hand`).
+pub fn baseline_network_name(kind: BaselineKind, target: BaselineTarget) -> &'static str {
+    use BaselineKind::{Vae, VaeGan};
+    use BaselineTarget::{Hands, Trajectory};
+    match (kind, target) {
+        (Vae, Trajectory) => "vae_traj",
+        (Vae, Hands) => "vae_hand",
+        (VaeGan, Trajectory) => "vaegan_traj",
+        (VaeGan, Hands) => "vaegan_hand",
+    }
+}
+
 /// Everything that defines a baseline besides its weights.
 #[derive(Config, Debug)]
 pub struct BaselineConfig {

@@ -115,14 +115,7 @@ impl Trainable for BaselineTraining {
     type Config = BaselineConfig;
 
     fn name(&self) -> &'static str {
-        use super::BaselineKind::{Vae, VaeGan};
-        use BaselineTarget::{Hands, Trajectory};
-        match (self.config.kind, self.config.target) {
-            (Vae, Trajectory) => "vae_traj",
-            (Vae, Hands) => "vae_hand",
-            (VaeGan, Trajectory) => "vaegan_traj",
-            (VaeGan, Hands) => "vaegan_hand",
-        }
+        super::baseline::baseline_network_name(self.config.kind, self.config.target)
     }
 
     fn loss_names(&self) -> &'static [&'static str] {

@@ -67,7 +67,9 @@ mod vae1d;
 mod weights;
 
 pub use backward_parts::TRAINING_PARTS;
-pub use baseline::{Baseline, BaselineConfig, BaselineKind, BaselineTarget, Discriminator};
+pub use baseline::{
+    Baseline, BaselineConfig, BaselineKind, BaselineTarget, Discriminator, baseline_network_name,
+};
 pub use baseline_generate::BaselineGenerator;
 pub use baseline_train::{BaselineTraining, kl_divergence};
 pub use contact_data::{

@@ -448,30 +448,24 @@ mod tests {
             recorded.replace("\"examples\": 5", "\"examples\": 99"),
         )
         .unwrap();
-        let refused = train(
-            &task(0),
-            &settings(),
-            &straight,
-            false,
-            &device,
-            &mut |_| {},
-        );
-        let refused = refused.unwrap_err();
+        let again = || {
+            train(
+                &task(0),
+                &settings(),
+                &straight,
+                false,
+                &device,
+                &mut |_| {},
+            )
+        };
+        let refused = again().unwrap_err();
         assert!(
             refused.to_string().contains("different dataset"),
             "{refused}"
         );
         fs::write(&state, recorded.replace(",\n  \"examples\": 5", "")).unwrap();
         assert!(!fs::read_to_string(&state).unwrap().contains("examples"));
-        train(
-            &task(0),
-            &settings(),
-            &straight,
-            false,
-            &device,
-            &mut |_| {},
-        )
-        .unwrap();
+        again().unwrap();
     }
 
     /// Every network's constructor asserts what Burn asserts (`--baseline-width 30` used to
@@ -537,44 +531,23 @@ mod tests {
     fn a_restart_that_stops_early_leaves_no_weights_of_the_old_run() {
         let device = Device::flex().autodiff();
         let dir = tempfile::tempdir().unwrap();
-        train(
-            &task(0),
-            &settings(),
-            dir.path(),
-            false,
-            &device,
-            &mut |_| {},
-        )
-        .unwrap();
+        let run = |task: &TrajTraining, settings: &RunSettings, restart: bool| {
+            train(task, settings, dir.path(), restart, &device, &mut |_| {}).unwrap()
+        };
+        run(&task(0), &settings(), false);
         let (weights, summary) = (dir.path().join("weights.bpk"), dir.path().join("run.json"));
         assert!(weights.exists() && summary.exists());
         let interrupted = RunSettings {
             stop_at_step: Some(2),
             ..settings()
         };
-        let part = train(
-            &task(1),
-            &interrupted,
-            dir.path(),
-            true,
-            &device,
-            &mut |_| {},
-        )
-        .unwrap();
+        let part = run(&task(1), &interrupted, true);
         assert_eq!((part.steps_done, part.finished), (2, false));
         assert!(!weights.exists(), "the old run's weights are left");
         let config = fs::read_to_string(dir.path().join("config.json")).unwrap();
         assert_eq!(config, config_json(task(1).config()).unwrap());
         // The same command without restart then finishes the new run.
-        let rest = train(
-            &task(1),
-            &settings(),
-            dir.path(),
-            false,
-            &device,
-            &mut |_| {},
-        )
-        .unwrap();
+        let rest = run(&task(1), &settings(), false);
         assert_eq!((rest.resumed_from, rest.finished), (Some(2), true));
         assert!(weights.exists());
     }
