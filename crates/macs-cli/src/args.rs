@@ -439,10 +439,10 @@ pub struct CaptureArgs {
     #[arg(long, value_enum, requires = "stats")]
     pub split: Option<SplitArg>,
     /// Takes per subject, mass and action.
-    #[arg(long, default_value_t = 20)]
+    #[arg(long, default_value_t = 20, conflicts_with = "stats")]
     pub takes: u32,
     /// Seed of everything random: the same seed gives the same files.
-    #[arg(long, default_value_t = 2026)]
+    #[arg(long, default_value_t = 2026, conflicts_with = "stats")]
     pub seed: u64,
     /// Subject ids, comma-separated (default 0,1,2,3,4; the last is held out for evaluation).
     /// With --stats: only these subjects' clips.
@@ -451,19 +451,29 @@ pub struct CaptureArgs {
     /// Sphere masses in kg, comma-separated (default the paper's 0.175,2,3.6,3.9,4.9). Giving
     /// them also drops the default training-only masses: `--masses 0.175,2,3.6,3.9,4.9` is
     /// the paper's protocol alone (3000 clips).
-    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_negative_numbers = true,
+        conflicts_with = "stats"
+    )]
     pub masses: Option<Vec<f64>>,
     /// Further masses in kg, comma-separated, captured for training alone (the training takes
     /// of the training subjects), so that the held-out split stays that of --masses. Default
     /// with the default --masses: 0.05,0.5,1,1.4,2.8,5.5, the gaps in log mass between and
     /// beyond the paper's five, which the shipped networks were trained with (5592 clips).
-    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_negative_numbers = true,
+        conflicts_with = "stats"
+    )]
     pub training_only_masses: Option<Vec<f64>>,
     /// Actions, comma-separated (default all six).
-    #[arg(long, value_delimiter = ',')]
+    #[arg(long, value_delimiter = ',', conflicts_with = "stats")]
     pub actions: Option<Vec<macs::core::action::Action>>,
     /// Frames per clip (30 fps).
-    #[arg(long, default_value_t = 120)]
+    #[arg(long, default_value_t = 120, conflicts_with = "stats")]
     pub frames: usize,
     /// Regenerate over an existing dataset (matching clips are kept), or replace the plot.
     #[arg(long)]

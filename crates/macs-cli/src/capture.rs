@@ -5,7 +5,8 @@ use std::sync::Arc;
 
 use anyhow::{Context, bail};
 use indicatif::ProgressBar;
-use macs::core::data::Dataset;
+use macs::core::data::{Dataset, MANIFEST_FILE, Manifest};
+use macs::core::export::check_writable;
 use macs::core::hand::HandTemplate;
 use macs::fit::capture::stats::{ClipStats, MassStats, TRENDS, by_mass, clip_stats};
 use macs::fit::capture::{CaptureConfig, capture_dataset};
@@ -43,28 +44,48 @@ fn config_of(args: &CaptureArgs) -> anyhow::Result<CaptureConfig> {
     if let Some(actions) = &args.actions {
         config.actions = actions.clone();
     }
-    if !config.subjects.contains(&4) {
-        config.held_out_subject = config
-            .subjects
-            .last()
-            .copied()
-            .filter(|_| config.subjects.len() > 1);
-    }
+    // As --help says: the last subject listed is the unseen one (4 in the default 0–4), and
+    // a single subject is nobody's test subject, or there would be nothing to train on.
+    config.held_out_subject = config
+        .subjects
+        .last()
+        .copied()
+        .filter(|_| config.subjects.len() > 1);
     config.held_out_takes = config.held_out_takes.min(config.takes.saturating_sub(1));
     Ok(config)
 }
 
 fn generate(args: &CaptureArgs, out: &Path) -> anyhow::Result<()> {
     let config = config_of(args)?;
-    if out.join("manifest.json").exists() && !args.force {
-        bail!(
-            "{} already holds a dataset; pass --force to regenerate it (clips that match are kept)",
-            out.display()
-        );
+    config.validate()?;
+    let manifest_path = out.join(MANIFEST_FILE);
+    if manifest_path.exists() {
+        if !args.force {
+            bail!(
+                "{} already holds a dataset; pass --force to regenerate it (clips that match are kept)",
+                out.display()
+            );
+        }
+        // --force regenerates a dataset, not any folder with a manifest.json in it; and the
+        // old manifest goes first, so that a run stopped half-way leaves no manifest listing
+        // clips that no longer hold what it says.
+        Manifest::read(out).with_context(|| {
+            format!(
+                "{} is not a MACS dataset's manifest; --force will not replace it",
+                manifest_path.display()
+            )
+        })?;
+        std::fs::remove_file(&manifest_path)
+            .with_context(|| format!("removing {}", manifest_path.display()))?;
     }
     let total = config.jobs().len();
     let bar = crate::progress::bar(total, "clips")?;
-    let generator = std::env::args().collect::<Vec<_>>().join(" ");
+    // What was run, without the path the binary happened to be called by: the same command
+    // gives the same manifest wherever macs is installed.
+    let generator = std::iter::once("macs".to_owned())
+        .chain(std::env::args().skip(1))
+        .collect::<Vec<_>>()
+        .join(" ");
     let started = std::time::Instant::now();
     let manifest = capture_dataset(&config, out, &generator, &|done, _| {
         bar.set_position(done as u64)
@@ -96,6 +117,16 @@ fn generate(args: &CaptureArgs, out: &Path) -> anyhow::Result<()> {
 }
 
 fn stats(args: &CaptureArgs, dir: &Path) -> anyhow::Result<()> {
+    // Before minutes of loading, not after the table has been printed.
+    if let Some(plot) = &args.plot {
+        if plot.exists() && !args.force {
+            bail!(
+                "{} exists; pass --force to replace the plot",
+                plot.display()
+            );
+        }
+        check_writable(plot).with_context(|| format!("plotting to {}", plot.display()))?;
+    }
     let dataset = Dataset::open(dir).with_context(|| format!("opening {}", dir.display()))?;
     let template = Arc::new(HandTemplate::procedural());
     let entries: Vec<_> = dataset

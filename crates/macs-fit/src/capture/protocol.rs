@@ -14,6 +14,7 @@ use rayon::prelude::*;
 use super::record::to_clip;
 use super::subject::Subject;
 use super::take::{CaptureError, ClipSettings, TakeSpec, capture_take, take_seed};
+use super::timing::GRAVITY_M_S2;
 
 /// The paper's five sphere masses, kg.
 pub const TRAINING_MASSES_KG: [f64; 5] = [0.175, 2.0, 3.6, 3.9, 4.9];
@@ -24,6 +25,17 @@ pub const TRAINING_MASSES_KG: [f64; 5] = [0.175, 2.0, 3.6, 3.9, 4.9];
 /// response between and beyond the five, and HandDiff's heavy passes fool the mass probe
 /// (BENCHMARKS.md).
 pub const GAP_MASSES_KG: [f64; 6] = [0.05, 0.5, 1.0, 1.4, 2.8, 5.5];
+
+/// The most takes per subject, mass and action, and the most frames per clip, a capture
+/// accepts: a hundred times and fifty times the defaults, where a typo would otherwise ask
+/// for more memory than the machine has before anything is checked.
+pub const MAX_TAKES: u32 = 2000;
+/// See [`MAX_TAKES`].
+pub const MAX_FRAMES: usize = 6000;
+
+/// The lightest sphere a capture accepts, kg: its weight (0.05 N) is that of the subjects'
+/// physiological tremor force, and lighter masses only make longer file names.
+pub const LIGHTEST_MASS_KG: f64 = 0.005;
 
 /// What to capture.
 #[derive(Debug, Clone, PartialEq)]
@@ -115,7 +127,14 @@ impl CaptureConfig {
         jobs
     }
 
-    fn validate(&self) -> Result<(), DatasetError> {
+    /// Refuses a configuration that describes no dataset, or one no subject could perform,
+    /// before any work: [`capture_dataset`] calls it first, and a front end can call it before
+    /// it sizes its progress bar from [`CaptureConfig::jobs`].
+    ///
+    /// # Errors
+    ///
+    /// [`DatasetError::Config`] with the reason.
+    pub fn validate(&self) -> Result<(), DatasetError> {
         let bad = |reason: String| Err(DatasetError::Config(reason));
         if self.subjects.is_empty()
             || self.masses_kg.is_empty()
@@ -124,8 +143,37 @@ impl CaptureConfig {
         {
             return bad("at least one subject, mass, action and take are needed".into());
         }
+        let mut subjects = self.subjects.clone();
+        subjects.sort_unstable();
+        if let Some(pair) = subjects.windows(2).find(|pair| pair[0] == pair[1]) {
+            return bad(format!("subject {} is listed twice", pair[0]));
+        }
+        if self.takes > MAX_TAKES || self.clip.frames > MAX_FRAMES {
+            return bad(format!(
+                "{} takes of {} frames: at most {MAX_TAKES} takes of {MAX_FRAMES} frames",
+                self.takes, self.clip.frames
+            ));
+        }
         if let Some(m) = self.all_masses_kg().find(|m| !(m.is_finite() && *m > 0.0)) {
             return bad(format!("mass {m} kg is not a positive number"));
+        }
+        if let Some(m) = self.all_masses_kg().find(|&m| m < LIGHTEST_MASS_KG) {
+            return bad(format!(
+                "mass {m} kg is lighter than {LIGHTEST_MASS_KG} kg, where its weight is lost in \
+                 the subjects' tremor"
+            ));
+        }
+        // A hold never checks the force budget (it has no stroke to limit), and a clip too
+        // short to reach a stroke skips the check too: refuse what no subject could hold.
+        let heaviest = self.all_masses_kg().fold(0.0, f64::max);
+        for &id in &self.subjects {
+            let budget_n = Subject::draw(id, self.seed).force_budget_n(2);
+            if heaviest * GRAVITY_M_S2 > budget_n {
+                return bad(format!(
+                    "mass {heaviest} kg weighs more than subject {id} can hold with both hands \
+                     ({budget_n:.0} N)"
+                ));
+            }
         }
         let mut masses: Vec<f64> = self.all_masses_kg().collect();
         masses.sort_by(f64::total_cmp);
@@ -348,5 +396,41 @@ mod tests {
         };
         let error = config.validate().unwrap_err().to_string();
         assert!(error.contains("mass 2 kg is listed twice"), "{error}");
+    }
+
+    #[test]
+    fn what_no_subject_could_perform_or_no_machine_could_hold_is_refused() {
+        let refusal = |config: CaptureConfig| config.validate().unwrap_err().to_string();
+        let base = CaptureConfig::default();
+        assert!(base.validate().is_ok());
+        let twice = refusal(CaptureConfig {
+            subjects: vec![0, 1, 0],
+            ..base.clone()
+        });
+        assert!(twice.contains("subject 0 is listed twice"), "{twice}");
+        // The subjects' two-hand budgets are 85–115 N: 20 kg (196 N) is beyond all of them,
+        // whatever the action (a hold never meets a stroke's check).
+        let heavy = refusal(CaptureConfig {
+            masses_kg: vec![1.0, 20.0],
+            actions: vec![Action::Hold],
+            ..base.clone()
+        });
+        assert!(
+            heavy.contains("mass 20 kg weighs more than subject"),
+            "{heavy}"
+        );
+        let light = refusal(CaptureConfig {
+            training_only_masses_kg: vec![1e-300],
+            ..base.clone()
+        });
+        assert!(light.contains("lighter than 0.005 kg"), "{light}");
+        let many = refusal(CaptureConfig {
+            takes: 4_000_000_000,
+            ..base.clone()
+        });
+        assert!(many.contains("at most 2000 takes"), "{many}");
+        let mut long = base;
+        long.clip.frames = 100_000_000;
+        assert!(refusal(long).contains("6000 frames"));
     }
 }
