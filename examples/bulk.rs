@@ -15,7 +15,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let count: usize = args.next().map_or(Ok(12), |c| c.parse())?;
     std::fs::create_dir_all(&out)?;
     let pipeline = Pipeline::load_default()?;
-    // Masses spread log-uniformly over the trained range, actions in turn, one seed each.
+    // Masses spread log-uniformly over the capture's five (0.175–4.9 kg), actions in turn, one
+    // seed each.
     let requests: Vec<Request> = (0..count)
         .map(|i| {
             let share = i as f64 / count.max(2).saturating_sub(1) as f64;

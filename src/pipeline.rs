@@ -17,7 +17,6 @@ use macs_core::seed::derive_seed;
 use macs_fit::{FitConfig, SequenceTargets, fit_sequence};
 use rayon::prelude::*;
 
-use crate::path_checks::check_drawn_path;
 use crate::{Motion, PipelineError, Request, SamplerChoice, Stage, StageTimings, weights};
 
 /// Frame rate of every clip: the capture's, which all four networks were trained at.
@@ -183,11 +182,8 @@ impl Pipeline {
     ///
     /// # Errors
     ///
-    /// [`PipelineError::InvalidMass`] for a mass that is not finite and positive,
-    /// [`PipelineError::MassOutOfRange`] outside [`ACCEPTED_MASS_KG`],
-    /// [`PipelineError::InvalidTrajectory`] for a drawn path with fewer than two distinct or
-    /// any non-finite points, [`PipelineError::Mesh`] for an unreadable object mesh, and the
-    /// networks' and the fit's errors.
+    /// Those of [`Request::check`] (the mass, the object, a drawn path), before any network
+    /// runs, and the networks' and the fit's.
     pub fn synthesize(&self, request: &Request) -> Result<Motion, PipelineError> {
         self.synthesize_observed(request, &|_| ControlFlow::Continue(()))
     }
@@ -209,17 +205,14 @@ impl Pipeline {
             ControlFlow::Continue(()) => Ok(()),
             ControlFlow::Break(()) => Err(PipelineError::Cancelled { stage }),
         };
-        let (object, mut warnings) = self.checked_object(request)?;
+        let (object, warnings) = request.check()?;
         let mass_kg = request.mass_kg;
         let condition = request.condition();
         let sampler = sampler(request.sampler);
         enter(Stage::Trajectory)?;
         let mut clock = Stopwatch::start();
         let object_poses = match &request.trajectory {
-            Some(path) => {
-                warnings.extend(check_drawn_path(path)?);
-                self.timed_path(path, mass_kg)?
-            }
+            Some(path) => self.timed_path(path, mass_kg)?,
             None => self.sampled_trajectory(condition, request.seed, &sampler)?,
         };
         let trajectory_s = clock.lap();
@@ -301,7 +294,7 @@ impl Pipeline {
         }
         macs_fit::check_keypoints(&keypoints)?;
         macs_fit::check_object_poses(&object_poses)?;
-        let (object, warnings) = self.checked_object(request)?;
+        let (object, warnings) = request.checked_object()?;
         let condition = request.condition();
         let mut clock = Stopwatch::start();
         let contacts = self
@@ -333,24 +326,6 @@ impl Pipeline {
         requests.par_iter().map(|r| self.synthesize(r)).collect()
     }
 
-    /// The request's object, after the mass checks every synthesis makes, and the warnings
-    /// they leave (a mass outside [`TRUSTED_MASS_KG`]).
-    fn checked_object(&self, request: &Request) -> Result<(Object, Vec<String>), PipelineError> {
-        let mut warnings = Vec::new();
-        let mass_kg = request.mass_kg;
-        check_mass(mass_kg)?;
-        if !TRUSTED_MASS_KG.contains(&mass_kg) {
-            warnings.push(format!(
-                "{mass_kg} kg is outside {}–{} kg, where the motion is checked to follow the mass (the networks were trained on {}–{} kg): it is an untested extrapolation",
-                TRUSTED_MASS_KG.start(),
-                TRUSTED_MASS_KG.end(),
-                weights::TRAINED_MASS_KG.start(),
-                weights::TRAINED_MASS_KG.end()
-            ));
-        }
-        Ok((request.object.build(mass_kg)?, warnings))
-    }
-
     fn sampled_trajectory(
         &self,
         condition: MotionRequest,
@@ -364,7 +339,7 @@ impl Pipeline {
         Ok(self.trajectories.poses(sample)?.remove(0))
     }
 
-    /// A drawn path (one that passed [`check_drawn_path`]) timed by RatioNet for the mass
+    /// A drawn path (one that passed [`Request::check`]) timed by RatioNet for the mass
     /// (Sec. 3.3.2). The object keeps the orientation of the training data's rest pose
     /// (identity) along the whole path: a drawn line says where, not how the object turns, and
     /// a steady object is what a user drawing a carry expects.

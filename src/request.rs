@@ -10,6 +10,9 @@ use macs_core::object::{DEFAULT_OBJECT_RADIUS_M, LoadOptions, Object, load_mesh}
 use serde::{Deserialize, Serialize};
 
 use crate::error::PipelineError;
+use crate::path_checks::check_drawn_path;
+use crate::pipeline::{TRUSTED_MASS_KG, check_mass};
+use crate::weights::TRAINED_MASS_KG;
 
 /// What to synthesize. The same request gives the same [`Motion`](crate::Motion), bit for bit,
 /// on the same machine and backend.
@@ -43,6 +46,45 @@ impl Request {
             trajectory: None,
             sampler: SamplerChoice::Fast,
         }
+    }
+
+    /// Every check a synthesis makes of this request before its networks run: the mass
+    /// ([`check_mass`]), the object (built, so a mesh file is read and checked), and a drawn
+    /// path's points and reach. Returns the object and the warnings the motion will carry
+    /// (a mass or a path beyond what was checked to work). A batch front end calls it once
+    /// before it creates any folder or file.
+    ///
+    /// # Errors
+    ///
+    /// [`PipelineError::InvalidMass`], [`PipelineError::MassOutOfRange`], the object's errors
+    /// ([`PipelineError::Object`], [`PipelineError::Mesh`], [`PipelineError::UnusableMesh`]),
+    /// and [`PipelineError::InvalidTrajectory`].
+    pub fn check(&self) -> Result<(Object, Vec<String>), PipelineError> {
+        let (object, mut warnings) = self.checked_object()?;
+        if let Some(path) = &self.trajectory {
+            warnings.extend(check_drawn_path(path)?);
+        }
+        Ok((object, warnings))
+    }
+
+    /// [`Request::check`] without the drawn path, for [`Pipeline::complete`], which takes the
+    /// object's poses from elsewhere.
+    ///
+    /// [`Pipeline::complete`]: crate::Pipeline::complete
+    pub(crate) fn checked_object(&self) -> Result<(Object, Vec<String>), PipelineError> {
+        let mut warnings = Vec::new();
+        let mass_kg = self.mass_kg;
+        check_mass(mass_kg)?;
+        if !TRUSTED_MASS_KG.contains(&mass_kg) {
+            warnings.push(format!(
+                "{mass_kg} kg is outside {}–{} kg, where the motion is checked to follow the mass (the networks were trained on {}–{} kg): it is an untested extrapolation",
+                TRUSTED_MASS_KG.start(),
+                TRUSTED_MASS_KG.end(),
+                TRAINED_MASS_KG.start(),
+                TRAINED_MASS_KG.end()
+            ));
+        }
+        Ok((self.object.build(mass_kg)?, warnings))
     }
 
     /// What the networks are conditioned on: the mass and the action.
@@ -101,7 +143,8 @@ impl ObjectShape {
     /// # Errors
     ///
     /// [`PipelineError::Object`] for an invalid mass, [`PipelineError::Mesh`] for a mesh file
-    /// that cannot be read.
+    /// that cannot be read, [`PipelineError::UnusableMesh`] for one that is open, inside out
+    /// or not sized for hands (usually another unit).
     pub fn build(&self, mass_kg: f64) -> Result<Object, PipelineError> {
         let built = match self {
             ObjectShape::Sphere => Object::sphere(DEFAULT_OBJECT_RADIUS_M, mass_kg),
@@ -218,6 +261,31 @@ pub enum SamplerChoice {
 #[allow(clippy::unwrap_used, clippy::expect_used)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_request_is_checked_as_a_synthesis_would_check_it_without_the_networks() {
+        let mut request = Request::new(20.0, Action::Lift);
+        let (object, warnings) = request.check().unwrap();
+        assert_eq!(object.mass_kg(), 20.0);
+        assert!(
+            warnings[0].contains("untested extrapolation"),
+            "{warnings:?}"
+        );
+        request.trajectory = Some(vec![[0.0, 1.0, 0.0], [0.0, 1.0, 0.0]]);
+        let error = request.check().unwrap_err();
+        assert!(
+            matches!(error, PipelineError::InvalidTrajectory { .. }),
+            "{error}"
+        );
+        // The drawn path is not the object's: completing given poses checks the rest alone.
+        assert!(request.checked_object().is_ok());
+        request.mass_kg = 0.0;
+        let error = request.check().unwrap_err();
+        assert!(
+            matches!(error, PipelineError::InvalidMass { .. }),
+            "{error}"
+        );
+    }
 
     #[test]
     fn shapes_are_named_in_any_case_and_files_must_exist() {

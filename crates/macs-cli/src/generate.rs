@@ -28,11 +28,20 @@ struct ClipSummary {
 
 pub fn run(args: &GenerateArgs) -> anyhow::Result<()> {
     let template = request(args)?;
+    // The checks every synthesis makes, once before any folder or file is made.
+    template.check()?;
     let guidance = args
         .mass_guidance
         .map(GuidanceScale::new)
         .transpose()
         .context("--mass-guidance")?;
+    // Loaded before any folder is made: a guidance weight it refuses is bad input too.
+    let mut pipeline = Pipeline::load_default().context("loading the shipped networks")?;
+    if let Some(scale) = guidance {
+        pipeline = pipeline
+            .with_mass_guidance(scale)
+            .context("--mass-guidance")?;
+    }
     let shard = Shard::parse(args.shard.as_deref())?;
     let batch = args.count > 1 || args.shard.is_some();
     let format = match (batch, args.format) {
@@ -96,12 +105,6 @@ pub fn run(args: &GenerateArgs) -> anyhow::Result<()> {
         }
         jobs
     };
-    let mut pipeline = Pipeline::load_default().context("loading the shipped networks")?;
-    if let Some(scale) = guidance {
-        pipeline = pipeline
-            .with_mass_guidance(scale)
-            .context("--mass-guidance")?;
-    }
     let bar = progress(jobs.len(), batch)?;
     let summaries = jobs
         .par_iter()

@@ -77,8 +77,11 @@ fn bad_inputs_exit_non_zero_with_a_message_and_leave_no_file() {
             "is the unit metres?",
         ),
     ];
-    for (extra, message) in cases {
-        let mut args = vec!["generate", "--action", "lift", "--out", "clip.json"];
+    // One clip and a batch alike: a batch must not even create its folder.
+    let outs: [&[&str]; 2] = [&["--out", "clip.json"], &["--out", "batch", "--count", "2"]];
+    for ((extra, message), out) in cases.iter().flat_map(|case| outs.map(|out| (case, out))) {
+        let mut args = vec!["generate", "--action", "lift"];
+        args.extend(out);
         args.extend(*extra);
         let (ok, _, stderr) = macs(dir.path(), &args);
         assert!(!ok, "{extra:?} succeeded");
