@@ -5,15 +5,19 @@
 use std::sync::OnceLock;
 
 use macs_core::action::Action;
-use macs_core::glam::{DMat3, DMat4};
-use macs_core::hand::{HandParams, HandPose, HandTemplate, load_rigged_hand_from_slice};
+use macs_core::glam::{DMat3, DMat4, DQuat, DVec3};
+use macs_core::hand::{
+    DOFS, HandModel, HandParams, HandPose, HandTemplate, JOINT_COUNT, Joint, Side,
+    load_rigged_hand_from_slice,
+};
 use macs_core::object::Object;
 use macs_core::rotation::RigidTransform;
 use macs_fit::{FittedFrame, FrameDiagnostics};
+use serde_json::Value;
 
-use super::container::FLOAT;
+use super::container::{FLOAT, UNSIGNED_BYTE};
 use super::*;
-use crate::Request;
+use crate::{Motion, PipelineError, Request};
 
 const FPS: f64 = 30.0;
 
