@@ -167,7 +167,7 @@ fn an_evaluation_without_recognisers_says_how_to_get_them() {
     let dir = tempfile::tempdir().unwrap();
     let args = |line: &'static str| line.split(' ').collect::<Vec<_>>();
     let capture =
-        args("capture --out data --takes 1 --subjects 4 --masses 2 --actions lift --frames 8");
+        args("capture --out data --takes 1 --subjects 0,4 --masses 2 --actions lift --frames 8");
     let (ok, _, stderr) = macs(dir.path(), &capture);
     assert!(ok, "{stderr}");
     std::fs::create_dir(dir.path().join("empty")).unwrap();
