@@ -126,7 +126,10 @@ pub struct EvalArgs {
     /// Render the report from the JSON an earlier run wrote instead of measuring: this
     /// version's layout and target checks on that run's numbers, in a second instead of an
     /// hour. --out and --json as usual; the measuring options do not apply.
-    #[arg(long, conflicts_with_all = ["data", "weights", "plots", "quick"])]
+    #[arg(long, conflicts_with_all = [
+        "data", "weights", "plots", "quick", "tables", "samples", "seed", "sampler",
+        "mass_guidance",
+    ])]
     pub from_json: Option<PathBuf>,
     /// Samples per mass and action.
     #[arg(long, default_value_t = 8)]

@@ -10,13 +10,17 @@
 //! - `hands` ([`crate::eval_hand_terms`]): Table 3, HandDiff without L_vel or L_acc;
 //! - `timing` ([`crate::eval_timing`]): Table 5, RatioNet against interpolation.
 
+use std::path::Path;
+
 use anyhow::Context;
 use macs::SamplerChoice;
 use macs::core::burn::tensor::Device;
 use macs::core::data::{Clip, Split};
 use macs::core::diffusion::{DdimOptions, GuidanceScale, Sampler};
-use macs::core::export::write_atomic;
+use macs::core::export::{check_writable, write_atomic};
 use macs::core::metrics::{DiversityOptions, group_by_mass};
+use macs::core::nets::BaselineTarget::{Hands, Trajectory};
+use macs::core::nets::{BaselineKind, baseline_network_name};
 use serde::{Deserialize, Serialize};
 
 use crate::args::{EvalArgs, SamplerArg, TableArg};
@@ -32,6 +36,7 @@ use crate::eval_targets::{self, Target};
 use crate::eval_timing::{self, TimingRow};
 use crate::eval_traj::{self, TrainingTrack, TrajRow};
 use crate::eval_variety::{self, Judges, VarietyReport, VarietySettings};
+use crate::network_files::read_network;
 
 #[derive(Debug, Serialize, Deserialize)]
 struct Report {
@@ -61,6 +66,7 @@ struct Report {
 }
 
 pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
+    check_outputs(args)?;
     if let Some(path) = &args.from_json {
         let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
         let not_a_report = || format!("{} is not a `macs eval --json` report", path.display());
@@ -81,6 +87,12 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     if args.samples == 0 && !args.quick {
         anyhow::bail!("--samples must be at least 1");
     }
+    // A mistyped folder would otherwise evaluate the shipped networks under its name.
+    if !weights.is_dir() {
+        anyhow::bail!("--weights {}: no such directory", weights.display());
+    }
+    let wants = |table: TableArg| args.tables.contains(&table);
+    check_networks(weights, &wants)?;
     let truth = load_clips(data, |split| split != Split::Train, "held-out")?;
     let sampler = match args.sampler {
         SamplerArg::Ddpm => Sampler::default(),
@@ -100,7 +112,6 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
         .into_iter()
         .map(|(mass, _)| mass)
         .collect();
-    let wants = |table: TableArg| args.tables.contains(&table);
     let judges = (wants(TableArg::Variety) || wants(TableArg::Probe))
         .then(|| Judges::load(weights, &Device::flex()))
         .transpose()?;
@@ -155,6 +166,14 @@ pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     })?;
     if let Some(dir) = &args.plots {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        // A run that draws fewer figures must not leave an earlier run's beside its own.
+        for name in PLOTS {
+            let path = dir.join(name);
+            if path.exists() {
+                std::fs::remove_file(&path)
+                    .with_context(|| format!("removing {}", path.display()))?;
+            }
+        }
     }
     let plot = |name: &str| args.plots.as_ref().map(|dir| dir.join(name));
     if let (Some((_, pools)), Some(path)) = (&trajectories, plot("accelerations.png")) {
@@ -248,15 +267,58 @@ fn targets_of(report: &Report) -> Vec<Target> {
     })
 }
 
-/// Prints the report's Markdown, and writes it and the JSON where asked.
+/// Prints the report's Markdown, and writes the JSON and it where asked: the JSON first, the
+/// measurement itself, from which `--from-json` makes the Markdown again.
 fn publish(report: &Report, args: &EvalArgs) -> anyhow::Result<()> {
     let markdown = markdown(report);
     print!("{markdown}");
+    if let Some(path) = &args.json {
+        write_atomic(path, &serde_json::to_vec_pretty(report)?, true)?;
+    }
     if let Some(path) = &args.out {
         write_atomic(path, markdown.as_bytes(), true)?;
     }
-    if let Some(path) = &args.json {
-        write_atomic(path, &serde_json::to_vec_pretty(report)?, true)?;
+    Ok(())
+}
+
+/// The figures `--plots` draws.
+const PLOTS: [&str; 3] = ["accelerations.png", "contacts.png", "frames.png"];
+
+/// Refuses, before an hour of measuring, outputs that could not be written: one path for both
+/// reports, or a path the system will not let us create.
+fn check_outputs(args: &EvalArgs) -> anyhow::Result<()> {
+    if let (Some(out), Some(json)) = (&args.out, &args.json)
+        && out == json
+    {
+        anyhow::bail!("--out and --json are both {}", out.display());
+    }
+    for (flag, path) in [("--out", &args.out), ("--json", &args.json)] {
+        if let Some(path) = path {
+            check_writable(path).with_context(|| flag.to_owned())?;
+        }
+    }
+    Ok(())
+}
+
+/// Reads, before the synthesis, every network folder in `weights` that a wanted table reads
+/// only after it, so that a half-copied folder fails in a second and not after an hour's
+/// tables (a folder that is absent is fine: the table leaves it out, or uses the shipped one).
+fn check_networks(weights: &Path, wants: &dyn Fn(TableArg) -> bool) -> anyhow::Result<()> {
+    let baselines = [BaselineKind::Vae, BaselineKind::VaeGan]
+        .map(|kind| [Trajectory, Hands].map(|target| baseline_network_name(kind, target)));
+    let baselines = baselines.as_flattened();
+    let needed = [
+        (TableArg::Hands, &["hand_no_vel", "hand_no_acc"][..]),
+        (TableArg::Variety, baselines),
+        (TableArg::Plausibility, baselines),
+        (TableArg::Timing, &["ratio"][..]),
+    ];
+    for (table, folders) in needed {
+        if wants(table) {
+            for folder in folders {
+                read_network(weights, folder)?;
+            }
+        }
     }
     Ok(())
 }

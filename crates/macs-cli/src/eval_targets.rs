@@ -2,8 +2,11 @@
 //! the tables just measured, so that a report says by itself which targets it meets and which
 //! it misses (`## Targets`, first in the report).
 //!
-//! A table that was not asked for (`--tables`) contributes no targets. "Above both baselines"
-//! is read literally: a larger value than each baseline's, even where a baseline overshoots
+//! A table that was not asked for (`--tables`) contributes no targets. A table that was
+//! measured decides all of its targets: one whose value is missing (a baseline that was not
+//! trained, a row a JSON from elsewhere lacks) is missed, "not measured", rather than dropped,
+//! so a report can never count fewer targets and call them all met. "Above both baselines" is
+//! read literally: a larger value than each baseline's, even where a baseline overshoots
 //! ground truth.
 
 use std::fmt::Write as _;
@@ -80,6 +83,11 @@ fn push(targets: &mut Vec<Target>, target: &str, measured: String, met: bool) {
     });
 }
 
+/// A target of a measured table that its values cannot decide: missed.
+fn unmeasured(targets: &mut Vec<Target>, target: &str, what: &str) {
+    push(targets, target, format!("{what} not measured"), false);
+}
+
 /// The issue's m_dist target: the paper's 0.041 mm, rounded up.
 const M_DIST_TARGET_MM: f64 = 0.05;
 
@@ -96,20 +104,24 @@ fn plausibility(rows: &[PlausibilityRow], targets: &mut Vec<Target>) {
             .find(|r| r.method == method)
             .map(|r| r.plausibility)
     };
-    let Some(ours) = row("Ours") else { return };
+    let Some(ours) = row("Ours") else {
+        return unmeasured(targets, "Table 2's targets", "the Ours row");
+    };
     push(
         targets,
         &format!("m_col ≥ {paper_col} % (Table 2)"),
         format!("{:.2} %", ours.m_col_percent),
         ours.m_col_percent >= paper_col,
     );
-    if let Some(touch) = ours.m_touch_percent {
-        push(
+    let touch_target = format!("m_touch ≤ {paper_touch} % (Table 2)");
+    match ours.m_touch_percent {
+        Some(touch) => push(
             targets,
-            &format!("m_touch ≤ {paper_touch} % (Table 2)"),
+            &touch_target,
             format!("{touch:.2} %"),
             touch <= paper_touch,
-        );
+        ),
+        None => unmeasured(targets, &touch_target, "m_touch"),
     }
     push(
         targets,
@@ -117,42 +129,49 @@ fn plausibility(rows: &[PlausibilityRow], targets: &mut Vec<Target>) {
         format!("{:.3} mm", ours.m_dist_mm),
         ours.m_dist_mm <= M_DIST_TARGET_MM,
     );
-    if let Some(ablation) = row("Ours w/o L_touch")
-        && let (Some(with), Some(without)) = (ours.m_touch_percent, ablation.m_touch_percent)
-    {
-        push(
+    let touch_target =
+        format!("without L_touch, m_touch rises (paper: {paper_touch} → {paper_touch_without} %)");
+    match row("Ours w/o L_touch").map(|a| (ours.m_touch_percent, a.m_touch_percent)) {
+        Some((Some(with), Some(without))) => push(
             targets,
-            &format!(
-                "without L_touch, m_touch rises (paper: {paper_touch} → {paper_touch_without} %)"
-            ),
+            &touch_target,
             format!("{with:.2} → {without:.2} %"),
             without > with,
-        );
+        ),
+        _ => unmeasured(targets, &touch_target, "the w/o L_touch row's m_touch"),
     }
-    if let Some(ablation) = row("Ours w/o L_col") {
-        push(
-            targets,
-            &format!("without L_col, m_col falls (paper: {paper_col} → {paper_col_without} %)"),
-            format!(
-                "{:.2} → {:.2} %",
-                ours.m_col_percent, ablation.m_col_percent
-            ),
-            ablation.m_col_percent < ours.m_col_percent,
-        );
-        push(
-            targets,
-            &format!("without L_col, m_dist rises (paper: {paper_dist} → {paper_dist_without} mm)"),
-            format!("{:.3} → {:.3} mm", ours.m_dist_mm, ablation.m_dist_mm),
-            ablation.m_dist_mm > ours.m_dist_mm,
-        );
-    }
+    let col_target =
+        format!("without L_col, m_col falls (paper: {paper_col} → {paper_col_without} %)");
+    let dist_target =
+        format!("without L_col, m_dist rises (paper: {paper_dist} → {paper_dist_without} mm)");
+    let Some(ablation) = row("Ours w/o L_col") else {
+        unmeasured(targets, &col_target, "the w/o L_col row");
+        return unmeasured(targets, &dist_target, "the w/o L_col row");
+    };
+    push(
+        targets,
+        &col_target,
+        format!(
+            "{:.2} → {:.2} %",
+            ours.m_col_percent, ablation.m_col_percent
+        ),
+        ablation.m_col_percent < ours.m_col_percent,
+    );
+    push(
+        targets,
+        &dist_target,
+        format!("{:.3} → {:.3} mm", ours.m_dist_mm, ablation.m_dist_mm),
+        ablation.m_dist_mm > ours.m_dist_mm,
+    );
 }
 
 /// Table 1: within 10 % of ground truth, above both baselines.
 fn variety(report: &VarietyReport, targets: &mut Vec<Target>) {
     let row = |source: &str| report.rows.iter().find(|r| r.source == source);
-    if let (Some(truth), Some(ours)) = (row("GT"), row("Ours")) {
-        let baselines: Vec<&VarietyRow> = ["VAE", "VAE-GAN"].into_iter().filter_map(row).collect();
+    let (Some(truth), Some(ours)) = (row("GT"), row("Ours")) else {
+        return unmeasured(targets, "Table 1's targets", "the GT or the Ours row");
+    };
+    {
         type Measure = fn(&VarietyRow) -> Option<f64>;
         let measures: [(&str, Measure); 4] = [
             ("hand diversity", |r| {
@@ -169,32 +188,40 @@ fn variety(report: &VarietyReport, targets: &mut Vec<Target>) {
             }),
         ];
         for (name, measure) in measures {
+            let within = format!("{name} within 10 % of GT (Table 1)");
+            let above = format!("{name} above both baselines (Table 1)");
             let (Some(gt), Some(value)) = (measure(truth), measure(ours)) else {
+                unmeasured(targets, &within, "GT's or ours");
+                unmeasured(targets, &above, "GT's or ours");
                 continue;
             };
             let share = 100.0 * value / gt;
             push(
                 targets,
-                &format!("{name} within 10 % of GT (Table 1)"),
+                &within,
                 format!("{share:.0} % of GT"),
                 (share - 100.0).abs() <= 10.0,
             );
-            let others: Vec<(&str, f64)> = baselines
+            // Both, always: a baseline left untrained must not let the target pass on one.
+            let others = ["VAE", "VAE-GAN"].map(|source| {
+                let share = row(source).and_then(measure).map(|v| 100.0 * v / gt);
+                (source, share)
+            });
+            let listed: Vec<String> = others
                 .iter()
-                .filter_map(|b| measure(b).map(|v| (&*b.source, 100.0 * v / gt)))
+                .map(|(source, other)| match other {
+                    Some(other) => format!("{source} {other:.0} %"),
+                    None => format!("{source} not measured"),
+                })
                 .collect();
-            if !others.is_empty() {
-                let listed: Vec<String> = others
+            push(
+                targets,
+                &above,
+                format!("ours {share:.0} %, {}", listed.join(", ")),
+                others
                     .iter()
-                    .map(|(source, share)| format!("{source} {share:.0} %"))
-                    .collect();
-                push(
-                    targets,
-                    &format!("{name} above both baselines (Table 1)"),
-                    format!("ours {share:.0} %, {}", listed.join(", ")),
-                    others.iter().all(|&(_, other)| share > other),
-                );
-            }
+                    .all(|(_, other)| other.is_some_and(|o| share > o)),
+            );
         }
     }
 }
@@ -208,45 +235,56 @@ fn hand_terms(terms: &HandTerms, targets: &mut Vec<Target>) {
             .find(|r| r.variant == variant)
             .map(|r| r.pooled_m_s2)
     };
-    let Some(ours) = pooled("Ours") else { return };
+    let Some(ours) = pooled("Ours") else {
+        return unmeasured(targets, "Table 3's targets", "the Ours row");
+    };
     let [(_, paper_ours), ablations @ ..] = PAPER_TABLE_3;
     for (variant, paper) in ablations {
-        if let Some(ablation) = pooled(variant) {
-            let term = variant.trim_start_matches("Ours w/o ");
-            push(
+        let term = variant.trim_start_matches("Ours w/o ");
+        let target =
+            format!("without {term}, acc. dist rises (Table 3, paper: {paper_ours} → {paper})");
+        match pooled(variant) {
+            Some(ablation) => push(
                 targets,
-                &format!(
-                    "without {term}, acc. dist rises (Table 3, paper: {paper_ours} → {paper})"
-                ),
+                &target,
                 format!("{ours:.3} → {ablation:.3} m/s²"),
                 ablation > ours,
-            );
+            ),
+            None => unmeasured(targets, &target, &format!("the {variant} row")),
         }
     }
 }
 
 /// Table 4: mass conditioning brings the accelerations closer at every training mass.
 fn mass_conditioning(rows: &[TrajRow], targets: &mut Vec<Target>) {
-    let ratios: Vec<(f64, f64)> = rows
+    let target = "acc. dist smaller with mass conditioning than without, at every mass (Table 4, \
+                  paper: 5.5–15× smaller)";
+    if rows.is_empty() {
+        return unmeasured(targets, target, "any mass");
+    }
+    let ratios: Vec<(f64, Option<f64>)> = rows
         .iter()
-        .filter_map(|r| {
-            r.acc_dist_no_mass_m_s2
-                .map(|without| (r.mass_kg, without / r.acc_dist_m_s2))
+        .map(|r| {
+            let ratio = r
+                .acc_dist_no_mass_m_s2
+                .map(|without| without / r.acc_dist_m_s2);
+            (r.mass_kg, ratio)
         })
         .collect();
-    if ratios.is_empty() {
-        return;
-    }
     let listed: Vec<String> = ratios
         .iter()
-        .map(|(mass, ratio)| format!("{mass} kg {ratio:.2}×"))
+        .map(|(mass, ratio)| match ratio {
+            Some(ratio) => format!("{mass} kg {ratio:.2}×"),
+            None => format!("{mass} kg not measured"),
+        })
         .collect();
     push(
         targets,
-        "acc. dist smaller with mass conditioning than without, at every mass (Table 4, \
-         paper: 5.5–15× smaller)",
+        target,
         format!("without / with: {}", listed.join(", ")),
-        ratios.iter().all(|&(_, ratio)| ratio > 1.0),
+        ratios
+            .iter()
+            .all(|(_, ratio)| ratio.is_some_and(|r| r > 1.0)),
     );
 }
 
@@ -285,7 +323,10 @@ fn mass_response(rows: &[SweepRow], targets: &mut Vec<Target>) {
                 lightest.mass_kg, heaviest.mass_kg
             ),
             measured,
-            rises.is_empty() && peak(heaviest) < peak(lightest),
+            // A NaN peak compares false both ways and would read as "no rise".
+            rises.is_empty()
+                && rows.iter().all(|r| peak(r).is_finite())
+                && peak(heaviest) < peak(lightest),
         );
     }
 }
@@ -293,7 +334,11 @@ fn mass_response(rows: &[SweepRow], targets: &mut Vec<Target>) {
 /// Table 5: RatioNet's timing beats uniform timing at every mass.
 fn timing(rows: &[TimingRow], targets: &mut Vec<Target>) {
     if rows.is_empty() {
-        return;
+        return unmeasured(
+            targets,
+            "RatioNet below uniform timing at every mass (Table 5)",
+            "any held-out path long enough to time",
+        );
     }
     let beaten = rows
         .iter()
@@ -418,8 +463,13 @@ mod tests {
         );
         let lost = check_rows(&[row(0.175, 1.0, Some(3.0)), row(2.0, 0.6, Some(0.5))]);
         assert!(!lost[0].met);
-        // Without the no-mass network there is nothing to decide.
-        assert!(check_rows(&[row(2.0, 0.6, None)]).is_empty());
+        // A mass without the no-mass value cannot count as won.
+        let unmeasured = check_rows(&[row(0.175, 1.0, Some(3.0)), row(2.0, 0.6, None)]);
+        assert!(!unmeasured[0].met);
+        assert_eq!(
+            unmeasured[0].measured,
+            "without / with: 0.175 kg 3.00×, 2 kg not measured"
+        );
     }
 
     #[test]

@@ -40,16 +40,26 @@ fn a_quick_evaluation_writes_every_table() {
     }
     let report: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.path().join("results.json")).unwrap()).unwrap();
-    // The verdict comes first and covers the targets the measured tables decide: Table 2's
-    // three and its ablations' three, Table 1's eight and the probe, Table 4's (traj_no_mass
-    // ships), the mass sweep's two and Table 5's. Table 3 has none here: its ablations (hand_no_vel, hand_no_acc)
-    // are not shipped.
+    // The verdict comes first and covers every target of the measured tables: Table 2's
+    // three and its ablations' three, Table 1's eight and the probe, Table 3's two, Table 4's
+    // (traj_no_mass ships), the mass sweep's two and Table 5's. Table 3's ablations
+    // (hand_no_vel, hand_no_acc) are not shipped, so its two are missed, not measured.
     assert!(markdown.find("## Targets").unwrap() < markdown.find("## Table 4").unwrap());
     let targets = report["targets"].as_array().unwrap();
-    assert_eq!(targets.len(), 6 + 9 + 1 + 2 + 1, "{targets:#?}");
+    assert_eq!(targets.len(), 6 + 9 + 2 + 1 + 2 + 1, "{targets:#?}");
     for target in targets {
         assert!(target["met"].is_boolean(), "{target}");
     }
+    let unmeasured: Vec<&serde_json::Value> = targets
+        .iter()
+        .filter(|t| t["measured"].as_str().unwrap().contains("not measured"))
+        .collect();
+    assert_eq!(unmeasured.len(), 2, "{unmeasured:#?}");
+    assert!(
+        unmeasured
+            .iter()
+            .all(|t| t["met"] == false && t["target"].as_str().unwrap().contains("Table 3"))
+    );
     // Rendered again from its own JSON, the report comes out the same byte for byte, numbers
     // included (serde_json parses floats correctly rounded: its `float_roundtrip` feature).
     let again = run("eval --from-json results.json --out again.md --json again.json");
@@ -186,6 +196,33 @@ fn an_evaluation_without_recognisers_says_how_to_get_them() {
         "{stderr}"
     );
     assert!(!stderr.contains("synthesizing"), "{stderr}");
+    // Refused before any synthesis: a mistyped --weights, a half-copied network folder that
+    // a late table would read, one path for both reports, measuring flags with --from-json.
+    std::fs::create_dir_all(dir.path().join("half/hand_no_acc")).unwrap();
+    std::fs::write(dir.path().join("half/hand_no_acc/config.json"), "{}").unwrap();
+    for (line, expected) in [
+        (
+            "eval --data data --weights typo --tables timing --out results.md",
+            "--weights typo: no such directory",
+        ),
+        (
+            "eval --data data --weights half --tables hands --quick --out results.md",
+            "has no weights.bpk",
+        ),
+        (
+            "eval --data data --weights empty --tables timing --out r.md --json r.md",
+            "--out and --json are both r.md",
+        ),
+        (
+            "eval --from-json r.json --tables traj",
+            "cannot be used with",
+        ),
+    ] {
+        let (ok, _, stderr) = macs(dir.path(), &args(line));
+        assert!(!ok && stderr.contains(expected), "{line}: {stderr}");
+        assert!(!stderr.contains("synthesizing"), "{line}: {stderr}");
+    }
+    assert!(!dir.path().join("results.md").exists(), "no partial report");
     std::fs::write(dir.path().join("broken.json"), "{\"data\": 3}").unwrap();
     let render = args("eval --from-json broken.json --out results.md");
     let (ok, _, stderr) = macs(dir.path(), &render);
@@ -195,4 +232,54 @@ fn an_evaluation_without_recognisers_says_how_to_get_them() {
         "{stderr}"
     );
     assert!(!dir.path().join("results.md").exists(), "no partial report");
+}
+
+/// The committed report with a baseline's hands and Ours' m_touch taken out, as an untrained
+/// baseline or a JSON from elsewhere would leave them: those targets must read as missed, not
+/// vanish or pass on what is left.
+#[test]
+fn a_target_whose_value_is_missing_is_missed_not_dropped() {
+    let dir = tempfile::tempdir().unwrap();
+    let committed = concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/results.json");
+    let mut report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(committed).unwrap()).unwrap();
+    let render = |report: &serde_json::Value| {
+        std::fs::write(dir.path().join("edited.json"), report.to_string()).unwrap();
+        let (ok, stdout, stderr) = macs(dir.path(), &["eval", "--from-json", "edited.json"]);
+        assert!(ok, "{stderr}");
+        stdout
+    };
+    // "N of M met." in the Targets section.
+    let met_of = |markdown: &str| -> (u32, u32) {
+        let line = markdown.lines().find(|l| l.ends_with(" met.")).unwrap();
+        let words: Vec<&str> = line.rsplit(": ").next().unwrap().split(' ').collect();
+        (words[0].parse().unwrap(), words[2].parse().unwrap())
+    };
+    let (met_before, total_before) = met_of(&render(&report));
+    for row in report["variety"]["rows"].as_array_mut().unwrap() {
+        if row["source"] == "VAE-GAN" {
+            row["hands"] = serde_json::Value::Null;
+        }
+    }
+    for row in report["plausibility"].as_array_mut().unwrap() {
+        if row["method"] == "Ours" {
+            row["plausibility"]["m_touch_percent"] = serde_json::Value::Null;
+        }
+    }
+    let markdown = render(&report);
+    // As many targets as before: the VAE-GAN's two (missed before, on its numbers) are missed
+    // for want of it, and the two that read Ours' m_touch (met before) are missed.
+    assert_eq!(
+        met_of(&markdown),
+        (met_before - 2, total_before),
+        "{markdown}"
+    );
+    assert!(
+        markdown.contains("VAE 17 %, VAE-GAN not measured | ✗ missed"),
+        "{markdown}"
+    );
+    assert!(
+        markdown.contains("m_touch not measured | ✗ missed"),
+        "{markdown}"
+    );
 }
