@@ -31,8 +31,8 @@ pub struct Motion {
     pub keypoints: Vec<FrameKeypoints>,
     /// ConNet's contact probability of every hand vertex per frame, `[left, right]`.
     pub contacts: Vec<FrameContacts>,
-    /// The fitted hands per frame: parameters, skinned vertices (temporally smoothed for
-    /// objects other than the training sphere, as the paper does), diagnostics.
+    /// The fitted hands per frame: parameters (temporally smoothed for objects other than the
+    /// training sphere, as the paper does), the vertices skinned from them, diagnostics.
     pub hands: Vec<FittedFrame>,
     /// What the caller should know about this result (e.g. a mass outside
     /// [`TRUSTED_MASS_KG`](crate::TRUSTED_MASS_KG)).

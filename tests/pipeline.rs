@@ -336,15 +336,32 @@ fn unseen_objects_from_shapes_and_mesh_files_are_held_and_smoothed() {
             touching * 2 > contacts.len(),
             "{object:?}: {touching} touching frames"
         );
-        // The paper's temporal smoothing for objects it was not trained on: the stored meshes
-        // are no longer exactly the posed model of each frame.
+        // The paper's temporal smoothing for objects it was not trained on smooths the
+        // parameters, and the stored meshes are still the model posed by them, so what a game
+        // plays from the parameters is what was measured.
         let frame = &motion.hands[60];
         let posed = right.pose(&frame.params[1]).vertices();
-        let moved = frame.vertices[1]
-            .iter()
-            .zip(&posed)
-            .map(|(a, b)| a.distance(*b))
-            .fold(0.0, f64::max);
+        assert_eq!(frame.vertices[1], posed, "{object:?}");
+        // And smoothed they are: the same fit without smoothing gives other parameters.
+        let targets = macs::fit::SequenceTargets {
+            keypoints: motion.keypoints.clone(),
+            contact_probabilities: motion.contacts.clone(),
+            object_poses: motion.object_poses.clone(),
+        };
+        let unsmoothed = macs::fit::FitConfig {
+            smoothing_sigma_frames: None,
+            ..*pipeline().fit_config()
+        };
+        let fitted = macs::fit::fit_sequence(
+            pipeline().hand_models(),
+            Some(&motion.object),
+            &targets,
+            &unsmoothed,
+        )
+        .unwrap();
+        let moved = fitted[60].params[1]
+            .translation
+            .distance(frame.params[1].translation);
         assert!(moved > 1e-6, "{object:?}: no smoothing");
         assert_eq!(
             motion.object.name(),

@@ -59,8 +59,10 @@ pub struct FitConfig {
     pub relative_tolerance: f64,
     /// Initial Marquardt damping.
     pub initial_damping: f64,
-    /// Standard deviation (frames) of the Gaussian temporal smoothing of vertices after the
-    /// fit; the paper uses 3 for objects other than the training spheres. `None` = off.
+    /// Standard deviation (frames) of the Gaussian temporal smoothing after the fit; the paper
+    /// uses 3 for objects other than the training spheres. It smooths the hand parameters,
+    /// which the vertices are then skinned from ([`smooth_params`](crate::smooth_params)).
+    /// `None` = off.
     pub smoothing_sigma_frames: Option<f64>,
     /// Deepest penetration (mm) a hand may keep after the fit of Eq. 15. A squared penalty
     /// leaves a vertex where the keypoints' pull balances it, often millimetres deep; a hand

@@ -22,6 +22,6 @@ pub use normal_equations::{NormalEquations, ParamMatrix, ParamVector};
 pub use sequence::{
     FittedFrame, SequenceTargets, check_keypoints, check_object_poses, fit_sequence,
 };
-pub use smoothing::smooth_sequence;
+pub use smoothing::smooth_params;
 
 pub use macs_core as core;

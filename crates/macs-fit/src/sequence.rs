@@ -8,7 +8,7 @@ use macs_core::rotation::RigidTransform;
 use crate::config::{FitConfig, PUSH_OUT_MARGIN_MM};
 use crate::error::FitError;
 use crate::frame::{FrameDiagnostics, FrameProblem, PALM_KEYPOINTS, PlacedObject, initial_params};
-use crate::smoothing::smooth_sequence;
+use crate::smoothing::smooth_params;
 
 /// What a clip should look like: per-frame keypoint targets of both hands (left first), per-vertex
 /// contact probabilities, and where the object is.
@@ -25,9 +25,9 @@ pub struct SequenceTargets {
 /// One frame of a fitted clip.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FittedFrame {
-    /// Hand parameters, `[left, right]`.
+    /// Hand parameters, `[left, right]` (temporally smoothed when asked for).
     pub params: [HandParams; 2],
-    /// Hand vertices in the world, `[left, right]` (temporally smoothed when asked for).
+    /// Hand vertices in the world, `[left, right]`: the hand models posed by `params`.
     pub vertices: [Vec<DVec3>; 2],
     /// How each hand's fit went.
     pub diagnostics: [FrameDiagnostics; 2],
@@ -58,25 +58,24 @@ pub fn fit_sequence(
         || fit_hand(&hands[0], 0, object, targets, config),
         || fit_hand(&hands[1], 1, object, targets, config),
     );
-    let mut frames: Vec<FittedFrame> = left
+    let (mut left_params, left_diagnostics): (Vec<HandParams>, Vec<FrameDiagnostics>) =
+        left.into_iter().unzip();
+    let (mut right_params, right_diagnostics): (Vec<HandParams>, Vec<FrameDiagnostics>) =
+        right.into_iter().unzip();
+    if let Some(sigma) = config.smoothing_sigma_frames {
+        smooth_params(&mut left_params, sigma);
+        smooth_params(&mut right_params, sigma);
+    }
+    let frames = left_params
         .into_iter()
-        .zip(right)
-        .map(|((pl, dl), (pr, dr))| FittedFrame {
+        .zip(right_params)
+        .zip(left_diagnostics.into_iter().zip(right_diagnostics))
+        .map(|((pl, pr), (dl, dr))| FittedFrame {
             vertices: [hands[0].pose(&pl).vertices(), hands[1].pose(&pr).vertices()],
             params: [pl, pr],
             diagnostics: [dl, dr],
         })
         .collect();
-    if let Some(sigma) = config.smoothing_sigma_frames {
-        for hand in 0..2 {
-            let mut tracks: Vec<Vec<DVec3>> =
-                frames.iter().map(|f| f.vertices[hand].clone()).collect();
-            smooth_sequence(&mut tracks, sigma);
-            for (frame, track) in frames.iter_mut().zip(tracks) {
-                frame.vertices[hand] = track;
-            }
-        }
-    }
     Ok(frames)
 }
 
