@@ -64,7 +64,7 @@ fn main() -> Result<(), Error> {
     );
     println!("|---|---|---|---|---|---|---|---|");
     for fit in settings {
-        let refit = pipeline.clone().with_fit(fit);
+        let refit = pipeline.clone().with_fit(fit)?;
         let fitted: Vec<Motion> = drawn
             .par_iter()
             .map(|m| refit.complete(&m.request, m.object_poses.clone(), m.keypoints.clone()))

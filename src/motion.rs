@@ -124,11 +124,32 @@ impl Motion {
     /// # Errors
     ///
     /// [`MetricsError::SizeMismatch`] when `regions` has not one entry per vertex of the
-    /// fitted hands: a list from another template would otherwise be zipped short and
-    /// undercount without a word.
+    /// fitted hands, or the hands not one frame per object pose (either would be zipped short
+    /// and undercount without a word); [`MetricsError::Empty`] without frames;
+    /// [`MetricsError::NonFinite`] for a pose or vertex that is not finite (it would count as
+    /// touching nothing).
     pub fn region_contacts(&self, regions: &[HandRegion]) -> Result<RegionContacts, MetricsError> {
+        if self.hands.len() != self.object_poses.len() {
+            return Err(MetricsError::SizeMismatch {
+                what: "hand frames (one per object pose)",
+                expected: self.object_poses.len(),
+                got: self.hands.len(),
+            });
+        }
+        if self.hands.is_empty() {
+            return Err(MetricsError::Empty { what: "frames" });
+        }
         let mut counts = RegionContacts::default();
-        for (frame, pose) in self.hands.iter().zip(&self.object_poses) {
+        for (index, (frame, pose)) in self.hands.iter().zip(&self.object_poses).enumerate() {
+            let finite = pose.translation.is_finite()
+                && pose.rotation.is_finite()
+                && frame.vertices.iter().flatten().all(|v| v.is_finite());
+            if !finite {
+                return Err(MetricsError::NonFinite {
+                    what: "frame data (object pose or hand vertices)",
+                    index,
+                });
+            }
             for vertices in &frame.vertices {
                 if vertices.len() != regions.len() {
                     return Err(MetricsError::SizeMismatch {
@@ -154,6 +175,8 @@ impl Motion {
     /// nearest frames: positions and joint angles linearly, rotations by slerp. This is what a
     /// game calls every render frame, whatever its frame rate. A NaN time (a clock that went
     /// wrong) gives the first frame rather than NaN poses that would spread through a scene.
+    /// So does every time when `fps` has been edited to zero, a negative value or NaN (every
+    /// motion from [`Pipeline`](crate::Pipeline) has 30).
     ///
     /// # Panics
     ///
@@ -244,5 +267,12 @@ mod tests {
         assert_eq!(counts.in_flight, 0);
         let err = motion.region_contacts(&regions[..2]).unwrap_err();
         assert!(err.to_string().contains("hand regions"), "{err}");
+        let mut short = motion.clone();
+        short.hands.pop();
+        let err = short.region_contacts(&regions).unwrap_err();
+        assert!(err.to_string().contains("one per object pose"), "{err}");
+        motion.object_poses[1].translation.x = f64::NAN;
+        let err = motion.region_contacts(&regions).unwrap_err();
+        assert!(err.to_string().contains("index 1"), "{err}");
     }
 }

@@ -67,7 +67,10 @@ const UNSEEN_OBJECT_SMOOTHING_FRAMES: f64 = 3.0;
 /// The trained cascade, ready to synthesize.
 ///
 /// Holds only immutable state, so one pipeline serves any number of threads (`Send + Sync`);
-/// nothing is global, and every result depends on its [`Request`] alone.
+/// nothing is global, and every result depends on its [`Request`] alone, whatever the number of
+/// threads. The work runs on the calling thread's rayon pool (rayon's global pool, one thread
+/// per core, unless the caller is inside another): a game that wants to bound it calls from
+/// within its own `rayon::ThreadPool::install`.
 #[derive(Debug, Clone)]
 pub struct Pipeline {
     device: Device,
@@ -125,11 +128,17 @@ impl Pipeline {
 
     /// This pipeline with `fit` in place of the default fit settings
     /// ([`FitConfig::non_penetrating`]): for ablations such as a fit without L_touch or L_col,
-    /// or the paper's weights as they are ([`FitConfig::default`]). The
-    /// smoothing for objects other than the training sphere is still applied per request.
-    #[must_use]
-    pub fn with_fit(self, fit: FitConfig) -> Self {
-        Self { fit, ..self }
+    /// or the paper's weights as they are ([`FitConfig::default`]). Its
+    /// `smoothing_sigma_frames` is not used: each request sets it, the paper's σ = 3 frames
+    /// for objects other than the training sphere and none for the sphere.
+    ///
+    /// # Errors
+    ///
+    /// [`PipelineError::Fit`] for settings [`FitConfig::check`] refuses, here rather than
+    /// after the networks of every synthesis have run.
+    pub fn with_fit(self, fit: FitConfig) -> Result<Self, PipelineError> {
+        fit.check()?;
+        Ok(Self { fit, ..self })
     }
 
     /// This pipeline with the object trajectories guided towards the mass by `scale` (see
@@ -320,8 +329,8 @@ impl Pipeline {
         })
     }
 
-    /// Synthesizes many clips on all cores; each result is exactly what [`Pipeline::synthesize`]
-    /// gives for its request, in the order of `requests`.
+    /// Synthesizes many clips on the calling rayon pool (all cores by default); each result is
+    /// exactly what [`Pipeline::synthesize`] gives for its request, in the order of `requests`.
     pub fn synthesize_all(&self, requests: &[Request]) -> Vec<Result<Motion, PipelineError>> {
         requests.par_iter().map(|r| self.synthesize(r)).collect()
     }

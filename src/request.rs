@@ -15,7 +15,8 @@ use crate::pipeline::{TRUSTED_MASS_KG, check_mass};
 use crate::weights::TRAINED_MASS_KG;
 
 /// What to synthesize. The same request gives the same [`Motion`](crate::Motion), bit for bit,
-/// on the same machine and backend.
+/// on the same machine and backend (all but its wall-clock `timings`). A mesh file is read when
+/// the request is synthesized: the same path with other contents is another object.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Request {
     /// Object mass in kilograms: finite and positive. TrajDiff and HandDiff were trained on

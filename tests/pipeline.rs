@@ -373,3 +373,22 @@ fn unseen_objects_from_shapes_and_mesh_files_are_held_and_smoothed() {
         );
     }
 }
+
+#[test]
+fn fit_settings_the_fit_would_refuse_are_refused_when_given() {
+    let bad = macs::fit::FitConfig {
+        initial_damping: f64::NAN,
+        ..macs::fit::FitConfig::default()
+    };
+    let error = pipeline().clone().with_fit(bad).unwrap_err();
+    assert!(
+        matches!(error, PipelineError::Fit(FitError::InvalidConfig { .. })),
+        "{error}"
+    );
+    assert!(
+        pipeline()
+            .clone()
+            .with_fit(macs::fit::FitConfig::default())
+            .is_ok()
+    );
+}

@@ -79,7 +79,7 @@ pub fn evaluate(
         } else {
             // The same network samples, fitted again; each refit motion is measured and
             // dropped at once, as 500 of them with their meshes take gigabytes.
-            let refit = pipeline.clone().with_fit(fit);
+            let refit = pipeline.clone().with_fit(fit)?;
             ours.motions
                 .par_iter()
                 .map(|m| {
