@@ -47,6 +47,7 @@ pub mod export;
 mod motion;
 mod path_checks;
 mod pipeline;
+mod playback;
 mod request;
 mod stage;
 #[cfg(test)]
@@ -60,6 +61,7 @@ pub use path_checks::{ACCEPTED_PATH_REACH_M, TRUSTED_PATH_REACH_M, drawn_path_re
 pub use pipeline::{
     ACCEPTED_MASS_KG, FPS, MAX_MASS_GUIDANCE, Pipeline, TRUSTED_MASS_KG, check_mass,
 };
+pub use playback::Playback;
 pub use request::{ObjectShape, Request, SamplerChoice};
 pub use stage::Stage;
 

@@ -2,7 +2,7 @@
 //! arbitrary time for a game loop.
 
 use macs_core::glam::DVec3;
-use macs_core::hand::{HandParams, HandPose, HandRegion};
+use macs_core::hand::{HandParams, HandRegion};
 use macs_core::metrics::{
     FrameContact, MetricsError, ObjectMotion, RegionContacts, measure_frames,
 };
@@ -183,37 +183,12 @@ impl Motion {
     /// If the motion has no frames, or fewer fitted hands than object poses: neither comes
     /// from [`Pipeline`](crate::Pipeline), only from editing the public fields.
     pub fn sample_at(&self, time_s: f64) -> MotionSample {
-        let last = self.frame_count().saturating_sub(1);
-        // `max` before `min`, not `clamp`: `f64::max` drops a NaN, `clamp` passes it on.
-        let position = (time_s * self.fps).max(0.0).min(last as f64);
-        let before = (position.floor() as usize).min(last);
-        let after = (before + 1).min(last);
-        let w = position - before as f64;
-        let (a, b) = (&self.hands[before].params, &self.hands[after].params);
-        MotionSample {
-            object_pose: lerp_pose(&self.object_poses[before], &self.object_poses[after], w),
-            hands: [lerp_hand(&a[0], &b[0], w), lerp_hand(&a[1], &b[1], w)],
-        }
-    }
-}
-
-fn lerp_pose(a: &RigidTransform, b: &RigidTransform, w: f64) -> RigidTransform {
-    RigidTransform::new(
-        a.rotation.slerp(b.rotation, w),
-        a.translation.lerp(b.translation, w),
-    )
-}
-
-fn lerp_hand(a: &HandParams, b: &HandParams, w: f64) -> HandParams {
-    let angles = std::array::from_fn(|i| {
-        let (x, y) = (a.pose.angles()[i], b.pose.angles()[i]);
-        x + (y - x) * w
-    });
-    HandParams {
-        translation: a.translation.lerp(b.translation, w),
-        rotation: a.rotation.slerp(b.rotation, w),
-        // Between two poses within the limits, so clamping changes nothing but rounding.
-        pose: HandPose::clamped(angles),
+        crate::playback::sample(
+            &self.object_poses,
+            |f| &self.hands[f].params,
+            self.fps,
+            time_s,
+        )
     }
 }
 

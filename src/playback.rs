@@ -1,0 +1,222 @@
+//! [`Playback`]: a clip reduced to what a game plays, from a [`Motion`] or from a file that
+//! `macs generate` wrote, so clips can be baked offline and played without the networks.
+
+use macs_core::glam::{DQuat, DVec3};
+use macs_core::hand::{HandParams, HandPose};
+use macs_core::rotation::RigidTransform;
+
+use crate::export::MotionRecord;
+use crate::{Motion, MotionSample, PipelineError};
+
+/// The object's pose and both hands' parameters per frame, at a frame rate. Built only from a
+/// [`Motion`] or a checked [`MotionRecord`], so it always has a frame, one pair of hands per
+/// object pose and a positive frame rate: [`Playback::sample_at`] cannot fail.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Playback {
+    fps: f64,
+    object_poses: Vec<RigidTransform>,
+    hands: Vec<[HandParams; 2]>,
+}
+
+impl Playback {
+    /// The playback of a synthesized motion.
+    ///
+    /// # Panics
+    ///
+    /// As [`Motion::sample_at`]: if the motion has no frames, fewer fitted hands than object
+    /// poses, or a frame rate that is not positive, none of which come from
+    /// [`Pipeline`](crate::Pipeline).
+    pub fn of(motion: &Motion) -> Self {
+        assert!(
+            motion.frame_count() > 0 && motion.hands.len() >= motion.frame_count(),
+            "a motion without frames, or with fewer hands than object poses"
+        );
+        assert!(
+            motion.fps > 0.0,
+            "a motion whose frame rate is not positive"
+        );
+        Self {
+            fps: motion.fps,
+            object_poses: motion.object_poses.clone(),
+            hands: motion.hands.iter().map(|frame| frame.params).collect(),
+        }
+    }
+
+    /// The playback of a record read back from `.json` or `.npz`
+    /// ([`MotionRecord::from_json_bytes`], [`MotionRecord::from_npz_bytes`]). Quaternions are
+    /// normalised (the file stores them as f32) and joint angles clamped into their limits.
+    ///
+    /// # Errors
+    ///
+    /// [`PipelineError::Format`] for a record [`MotionRecord::check`] refuses, one without
+    /// frames, or a rotation of zero length.
+    pub fn from_record(record: &MotionRecord) -> Result<Self, PipelineError> {
+        record.check()?;
+        if record.frames == 0 {
+            return Err(PipelineError::Format {
+                reason: "the record has no frames".into(),
+            });
+        }
+        let rotation = |what: &str, frame: usize, xyzw: [f32; 4]| {
+            let q = DQuat::from_xyzw(
+                f64::from(xyzw[0]),
+                f64::from(xyzw[1]),
+                f64::from(xyzw[2]),
+                f64::from(xyzw[3]),
+            );
+            if q.length() < 1e-6 {
+                return Err(PipelineError::Format {
+                    reason: format!("frame {frame}: {what} is not a rotation (length 0)"),
+                });
+            }
+            Ok(q.normalize())
+        };
+        let point = |p: [f32; 3]| DVec3::from(p.map(f64::from));
+        let object_poses = (0..record.frames)
+            .map(|f| {
+                let q = rotation("object_rotation_xyzw", f, record.object_rotation_xyzw[f])?;
+                Ok(RigidTransform::new(
+                    q,
+                    point(record.object_translation_m[f]),
+                ))
+            })
+            .collect::<Result<_, PipelineError>>()?;
+        let hand = |side: &str, hand: &crate::export::HandRecord, f: usize| {
+            let what = format!("{side}.wrist_rotation_xyzw");
+            let mut angles = [0.0; macs_core::hand::DOF_COUNT];
+            for (angle, stored) in angles.iter_mut().zip(&hand.joint_angles_rad[f]) {
+                *angle = f64::from(*stored);
+            }
+            Ok::<_, PipelineError>(HandParams {
+                translation: point(hand.wrist_translation_m[f]),
+                rotation: rotation(&what, f, hand.wrist_rotation_xyzw[f])?,
+                pose: HandPose::clamped(angles),
+            })
+        };
+        let hands = (0..record.frames)
+            .map(|f| {
+                Ok([
+                    hand("left", &record.left, f)?,
+                    hand("right", &record.right, f)?,
+                ])
+            })
+            .collect::<Result<_, PipelineError>>()?;
+        Ok(Self {
+            fps: record.fps,
+            object_poses,
+            hands,
+        })
+    }
+
+    /// Frames per second.
+    pub fn fps(&self) -> f64 {
+        self.fps
+    }
+
+    /// Number of frames (at least one).
+    pub fn frame_count(&self) -> usize {
+        self.object_poses.len()
+    }
+
+    /// Length of the clip in seconds: the time of the last frame.
+    pub fn duration_s(&self) -> f64 {
+        (self.frame_count() - 1) as f64 / self.fps
+    }
+
+    /// The state at `time_s`, exactly as [`Motion::sample_at`] gives it.
+    pub fn sample_at(&self, time_s: f64) -> MotionSample {
+        sample(&self.object_poses, |f| &self.hands[f], self.fps, time_s)
+    }
+}
+
+/// The state at `time_s` of a clip of `object_poses` and `hands(frame)` at `fps`: see
+/// [`Motion::sample_at`].
+pub(crate) fn sample<'a>(
+    object_poses: &[RigidTransform],
+    hands: impl Fn(usize) -> &'a [HandParams; 2],
+    fps: f64,
+    time_s: f64,
+) -> MotionSample {
+    let last = object_poses.len().saturating_sub(1);
+    // `max` before `min`, not `clamp`: `f64::max` drops a NaN, `clamp` passes it on.
+    let position = (time_s * fps).max(0.0).min(last as f64);
+    let before = (position.floor() as usize).min(last);
+    let after = (before + 1).min(last);
+    let w = position - before as f64;
+    let (a, b) = (hands(before), hands(after));
+    MotionSample {
+        object_pose: lerp_pose(&object_poses[before], &object_poses[after], w),
+        hands: [lerp_hand(&a[0], &b[0], w), lerp_hand(&a[1], &b[1], w)],
+    }
+}
+
+fn lerp_pose(a: &RigidTransform, b: &RigidTransform, w: f64) -> RigidTransform {
+    RigidTransform::new(
+        a.rotation.slerp(b.rotation, w),
+        a.translation.lerp(b.translation, w),
+    )
+}
+
+fn lerp_hand(a: &HandParams, b: &HandParams, w: f64) -> HandParams {
+    let angles = std::array::from_fn(|i| {
+        let (x, y) = (a.pose.angles()[i], b.pose.angles()[i]);
+        x + (y - x) * w
+    });
+    HandParams {
+        translation: a.translation.lerp(b.translation, w),
+        rotation: a.rotation.slerp(b.rotation, w),
+        // Between two poses within the limits, so clamping changes nothing but rounding.
+        pose: HandPose::clamped(angles),
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
+mod tests {
+    use super::*;
+    use crate::test_support::tiny_motion;
+
+    #[test]
+    fn a_clip_read_back_from_its_files_plays_as_the_motion_does() {
+        let motion = tiny_motion(5, 2);
+        let record = MotionRecord::of(&motion);
+        let from_json = MotionRecord::from_json_bytes(&record.to_json_bytes().unwrap()).unwrap();
+        let from_npz = MotionRecord::from_npz_bytes(&record.to_npz_bytes().unwrap()).unwrap();
+        let live = Playback::of(&motion);
+        assert_eq!(live.duration_s(), motion.duration_s());
+        for read in [&from_json, &from_npz] {
+            let baked = Playback::from_record(read).unwrap();
+            assert_eq!((baked.frame_count(), baked.fps()), (5, 30.0));
+            for t in [0.0, 0.021, 0.07, 1.0, f64::NAN] {
+                let (a, b) = (motion.sample_at(t), baked.sample_at(t));
+                assert_eq!(live.sample_at(t), a);
+                // The files hold f32.
+                assert!(
+                    a.object_pose
+                        .translation
+                        .distance(b.object_pose.translation)
+                        < 1e-6
+                );
+                assert!(a.object_pose.rotation.angle_between(b.object_pose.rotation) < 1e-3);
+                for (x, y) in a.hands.iter().zip(&b.hands) {
+                    assert!(x.translation.distance(y.translation) < 1e-6);
+                    assert!(x.rotation.angle_between(y.rotation) < 1e-3);
+                    for (p, q) in x.pose.angles().iter().zip(y.pose.angles()) {
+                        assert!((p - q).abs() < 1e-6);
+                    }
+                }
+            }
+        }
+        let mut broken = record;
+        broken.right.wrist_rotation_xyzw[3] = [0.0; 4];
+        let error = Playback::from_record(&broken).unwrap_err();
+        assert!(
+            error
+                .to_string()
+                .contains("frame 3: right.wrist_rotation_xyzw"),
+            "{error}"
+        );
+        broken.frames = 4;
+        assert!(Playback::from_record(&broken).is_err());
+    }
+}
