@@ -452,7 +452,8 @@ pub fn markdown(report: &VarietyReport) -> String {
     let _ = writeln!(
         text,
         "Features of recognisers trained on ground truth only (`macs train recognizers`); S_d = {}, \
-         S_l = {}, mean ± 95 % interval over {} draws. Values are in the recognisers' feature units, \
+         S_l = {}, mean ± 95 % interval over {} draws (drawn with seed {}, the same for every run: \
+         `--seed` seeds the motions, not these draws). Values are in the recognisers' feature units, \
          so only the ratios to GT compare with the paper's (its numbers, from its own network, are \
          in brackets). The bone and acc. dist columns are the largest deviation of a bone's mean \
          length from ground truth's and the acc. dist of the object-relative hand keypoints \
@@ -462,7 +463,7 @@ pub fn markdown(report: &VarietyReport) -> String {
          hands that keep their grip, which every other column lets through. The training clips \
          are measured like ground truth: they are where a model that reproduced its training \
          data exactly would land, so a gap to GT that they share comes from the data.\n",
-        o.diversity_pairs, o.multimodality_pairs, o.repeats
+        o.diversity_pairs, o.multimodality_pairs, o.repeats, o.seed
     );
     text.push_str(
         "| | motions | hand diversity ↑ | hand multimodality ↑ | trajectory diversity ↑ \
