@@ -78,7 +78,8 @@ impl OurMotions {
     }
 }
 
-/// `samples` requests (seeds from `seed`) for every mass of `masses` and every action.
+/// `samples` requests (seeds from `seed`, wrapping past `u64::MAX` as `macs generate`'s do)
+/// for every mass of `masses` and every action.
 pub fn request_grid(
     masses: &[f64],
     (samples, seed, sampler): (usize, u64, SamplerChoice),
@@ -88,7 +89,7 @@ pub fn request_grid(
         .flat_map(|&mass| {
             Action::ALL.into_iter().flat_map(move |action| {
                 (0..samples as u64).map(move |k| Request {
-                    seed: seed + k,
+                    seed: seed.wrapping_add(k),
                     sampler,
                     ..Request::new(mass, action)
                 })
@@ -163,4 +164,17 @@ fn mass_free_generator(
             .context("loading traj_no_mass (the mass-free TrajDiff)")?,
         None => macs::weights::mass_free_trajectory_generator(device)?,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn seeds_wrap_past_the_largest_instead_of_overflowing() {
+        let grid = request_grid(&[1.0], (2, u64::MAX, SamplerChoice::Fast));
+        let seeds: Vec<u64> = grid.iter().take(2).map(|r| r.seed).collect();
+        assert_eq!(seeds, [u64::MAX, 0]);
+        assert_eq!(grid.len(), 2 * Action::ALL.len());
+    }
 }
