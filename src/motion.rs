@@ -4,7 +4,7 @@
 use macs_core::glam::DVec3;
 use macs_core::hand::{HandParams, HandRegion};
 use macs_core::metrics::{
-    FrameContact, MetricsError, ObjectMotion, RegionContacts, measure_frames,
+    FrameContact, MetricsError, ObjectMotion, RegionContacts, check_frame_counts, measure_frames,
 };
 use macs_core::nets::{FrameContacts, FrameKeypoints};
 use macs_core::object::Object;
@@ -129,16 +129,7 @@ impl Motion {
     /// [`MetricsError::NonFinite`] for a pose or vertex that is not finite (it would count as
     /// touching nothing).
     pub fn region_contacts(&self, regions: &[HandRegion]) -> Result<RegionContacts, MetricsError> {
-        if self.hands.len() != self.object_poses.len() {
-            return Err(MetricsError::SizeMismatch {
-                what: "hand frames (one per object pose)",
-                expected: self.object_poses.len(),
-                got: self.hands.len(),
-            });
-        }
-        if self.hands.is_empty() {
-            return Err(MetricsError::Empty { what: "frames" });
-        }
+        check_frame_counts(self.object_poses.len(), self.hands.len())?;
         let mut counts = RegionContacts::default();
         for (index, (frame, pose)) in self.hands.iter().zip(&self.object_poses).enumerate() {
             let finite = pose.translation.is_finite()

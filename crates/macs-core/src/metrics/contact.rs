@@ -158,21 +158,32 @@ pub fn measure_frames<V>(
 where
     V: AsRef<[DVec3]> + Sync,
 {
-    if poses.len() != hands.len() {
-        return Err(MetricsError::SizeMismatch {
-            what: "hand vertex frames (one per object pose)",
-            expected: poses.len(),
-            got: hands.len(),
-        });
-    }
-    if poses.is_empty() {
-        return Err(MetricsError::Empty { what: "frames" });
-    }
+    check_frame_counts(poses.len(), hands.len())?;
     poses
         .par_iter()
         .zip(hands)
         .map(|(pose, [left, right])| measure_frame(object, pose, &[left.as_ref(), right.as_ref()]))
         .collect()
+}
+
+/// What every per-frame contact measure asks of a clip's lengths: a pair of hands for each of
+/// `poses` object poses, and at least one frame. Zipping lengths that differ would measure
+/// fewer frames without a word.
+///
+/// # Errors
+/// [`MetricsError::SizeMismatch`] when the counts differ, [`MetricsError::Empty`] for none.
+pub fn check_frame_counts(poses: usize, hands: usize) -> Result<(), MetricsError> {
+    if poses != hands {
+        return Err(MetricsError::SizeMismatch {
+            what: "hand vertex frames (one per object pose)",
+            expected: poses,
+            got: hands,
+        });
+    }
+    if poses == 0 {
+        return Err(MetricsError::Empty { what: "frames" });
+    }
+    Ok(())
 }
 
 fn check_pose(pose: &RigidTransform) -> Result<(), MetricsError> {

@@ -40,7 +40,8 @@ pub use bones::{
     TWO_HAND_BONES, keypoint_parents, two_hand_bones,
 };
 pub use contact::{
-    COLLISION_DEPTH_MM, FrameContact, MM_PER_M, TOUCH_DISTANCE_MM, measure_frame, measure_frames,
+    COLLISION_DEPTH_MM, FrameContact, MM_PER_M, TOUCH_DISTANCE_MM, check_frame_counts,
+    measure_frame, measure_frames,
 };
 pub use diversity::{ActionSpread, DiversityOptions, Spread, Variety, variety};
 pub use error::MetricsError;
