@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 pub struct LearningRate {
     /// The rate after the warm-up.
     pub peak: f64,
-    /// Steps of linear warm-up from `peak / warmup_steps` to `peak`.
+    /// Steps of linear warm-up to `peak`, at most a quarter of the run's (see [`Self::at`]).
     pub warmup_steps: usize,
     /// The final rate as a fraction of `peak`, reached at the last step.
     pub floor_fraction: f64,
@@ -31,12 +31,17 @@ impl Default for LearningRate {
 
 impl LearningRate {
     /// The rate of the 0-based `step` of a run of `steps` steps.
+    ///
+    /// The warm-up is cut to a quarter of a run shorter than four times `warmup_steps`: a
+    /// quick 100-step run would otherwise spend all of it climbing towards the peak and never
+    /// decay. Runs of 800 steps or more (every shipped one) keep the full 200.
     pub fn at(&self, step: usize, steps: usize) -> f64 {
-        if step < self.warmup_steps {
-            return self.peak * (step + 1) as f64 / self.warmup_steps as f64;
+        let warmup_steps = self.warmup_steps.min(steps / 4);
+        if step < warmup_steps {
+            return self.peak * (step + 1) as f64 / warmup_steps as f64;
         }
-        let span = steps.saturating_sub(self.warmup_steps).max(1) as f64;
-        let progress = ((step - self.warmup_steps) as f64 / span).min(1.0);
+        let span = steps.saturating_sub(warmup_steps).max(1) as f64;
+        let progress = ((step - warmup_steps) as f64 / span).min(1.0);
         let floor = self.peak * self.floor_fraction;
         floor + (self.peak - floor) * 0.5 * (1.0 + (std::f64::consts::PI * progress).cos())
     }
@@ -63,5 +68,20 @@ mod tests {
         assert!((rate.at(110, 110) - 1e-4).abs() < 1e-12);
         let rates: Vec<f64> = (10..110).map(|s| rate.at(s, 110)).collect();
         assert!(rates.windows(2).all(|w| w[1] <= w[0]));
+    }
+
+    #[test]
+    fn a_short_run_warms_up_over_a_quarter_of_it_and_still_decays() {
+        let rate = LearningRate::default();
+        // 100 steps: 25 of warm-up, then the whole cosine down to the floor.
+        assert!((rate.at(0, 100) - 5e-4 / 25.0).abs() < 1e-15);
+        assert!((rate.at(24, 100) - 5e-4).abs() < 1e-15);
+        assert!((rate.at(99, 100) - 5e-5).abs() < 1e-6);
+        // From 800 steps on the warm-up is the configured 200, as the shipped runs had it.
+        assert!((rate.at(199, 800) - 5e-4).abs() < 1e-15);
+        assert!((rate.at(99, 800) - 5e-4 * 100.0 / 200.0).abs() < 1e-15);
+        // Fewer than four steps: no warm-up at all, and no division by zero.
+        assert_eq!(rate.at(0, 3), 5e-4);
+        assert!(rate.at(2, 3).is_finite());
     }
 }
