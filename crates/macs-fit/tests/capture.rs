@@ -256,7 +256,7 @@ fn the_same_seed_writes_the_same_bytes_whatever_the_thread_count() {
     // A training-only mass adds training clips and leaves every other file but the manifest.
     let gaps = CaptureConfig {
         training_only_masses_kg: vec![1.0],
-        ..config
+        ..config.clone()
     };
     capture_dataset(&gaps, a.path(), "test", &|_, _| {}).unwrap();
     let with_gap = files_of(a.path());
@@ -275,6 +275,19 @@ fn the_same_seed_writes_the_same_bytes_whatever_the_thread_count() {
         ),
         (6, 4, 8)
     );
+
+    // Captured again without the gap mass, the folder holds that protocol's files alone: the
+    // gap clips and a killed write's temporary file go, a file capture never writes stays.
+    let clips = a.path().join("clips");
+    std::fs::write(clips.join(".s0_m0.175_throw_t00.npz.77-3.tmp"), b"half").unwrap();
+    std::fs::write(clips.join("notes.txt"), b"mine").unwrap();
+    capture_dataset(&config, a.path(), "test", &|_, _| {}).unwrap();
+    let mut after = files_of(a.path());
+    assert_eq!(
+        after.remove(Path::new("clips/notes.txt")),
+        Some(b"mine".to_vec())
+    );
+    assert_eq!(after, fb);
 }
 
 #[test]

@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use super::clip::{Clip, ClipInfo};
 use super::error::DataError;
 use super::manifest::{ClipEntry, MANIFEST_FILE, Manifest, Split};
+use crate::action::Action;
 
 /// An opened dataset directory: its manifest, and clips loaded on demand.
 ///
@@ -159,6 +160,26 @@ impl ClipEntry {
             info.subject, info.mass_kg, info.action, info.take
         )
     }
+
+    /// Whether `name` (a file name, without `clips/`) has the form [`Self::file_name`] gives,
+    /// so that a capture can tell its own clips from whatever else a folder holds.
+    pub fn is_clip_file_name(name: &str) -> bool {
+        let Some(stem) = name.strip_suffix(".npz") else {
+            return false;
+        };
+        let digits = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
+        match stem.split('_').collect::<Vec<_>>()[..] {
+            [subject, mass, action, take] => {
+                subject.strip_prefix('s').is_some_and(digits)
+                    && mass
+                        .strip_prefix('m')
+                        .is_some_and(|m| m.parse::<f64>().is_ok_and(f64::is_finite))
+                    && action.parse::<Action>().is_ok()
+                    && take.strip_prefix('t').is_some_and(digits)
+            }
+            _ => false,
+        }
+    }
 }
 
 #[cfg(test)]
@@ -166,7 +187,6 @@ impl ClipEntry {
 mod tests {
     use super::super::manifest::SubjectEntry;
     use super::*;
-    use crate::action::Action;
 
     /// A directory with two clips (one train, one test take) and their manifest.
     fn build_dataset(edit: impl FnOnce(&mut Manifest)) -> tempfile::TempDir {
@@ -224,6 +244,31 @@ mod tests {
         assert_eq!(dataset.clips(Some(Split::TestSubject)).count(), 0);
         let clip = dataset.load(test[0]).unwrap();
         assert_eq!((clip.info().take, clip.action()), (1, Action::Throw));
+    }
+
+    #[test]
+    fn clip_file_names_are_told_from_other_files() {
+        let dir = build_dataset(|_| {});
+        let manifest = Dataset::open(dir.path()).unwrap().manifest().clone();
+        for entry in &manifest.clips {
+            let name = entry.file.strip_prefix("clips/").unwrap();
+            assert!(ClipEntry::is_clip_file_name(name), "{name}");
+        }
+        assert!(ClipEntry::is_clip_file_name("s12_m5.5_circle_t19.npz"));
+        for other in [
+            "s0_m0.175_throw_t01.npz.tmp",
+            "s0_m0.175_throw_t01.json",
+            "notes.npz",
+            "s0_m0.175_juggle_t01.npz",
+            "s0_mheavy_throw_t01.npz",
+            "s0_minf_throw_t01.npz",
+            "sx_m1_throw_t01.npz",
+            "s0_m1_throw_t.npz",
+            "s0_m1_throw_t01_copy.npz",
+            ".s0_m1_throw_t01.npz",
+        ] {
+            assert!(!ClipEntry::is_clip_file_name(other), "{other}");
+        }
     }
 
     #[test]

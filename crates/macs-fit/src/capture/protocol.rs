@@ -228,12 +228,21 @@ pub enum DatasetError {
         /// Why.
         source: std::io::Error,
     },
+    /// A clip that no longer belongs to the dataset could not be removed.
+    #[error("cannot remove the stale clip {path}: {source}")]
+    RemoveStale {
+        /// The file, or the folder that could not be listed.
+        path: std::path::PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
 }
 
 /// Captures the whole protocol of `config` into `dir` (clips under `dir/clips/`, then
 /// `dir/manifest.json`). Takes run in parallel; each clip is written atomically as soon as it
 /// is done, and a clip already on disk that agrees with its take is kept, so an interrupted
-/// run picks up where it stopped. `progress(done, total)` is called after every take.
+/// run picks up where it stopped. Once the manifest is written, the clips it does not list
+/// are removed (see `remove_stale_clips`). `progress(done, total)` is called after every take.
 pub fn capture_dataset(
     config: &CaptureConfig,
     dir: &Path,
@@ -298,7 +307,50 @@ pub fn capture_dataset(
         clips: entries,
     };
     manifest.write(dir, true)?;
+    remove_stale_clips(&clips_dir, &manifest)?;
     Ok(manifest)
+}
+
+/// Removes from `clips_dir` the clips `manifest` does not list, and the temporary files of
+/// clip writes that a killed run left.
+///
+/// Those clips are what an earlier protocol captured there (a `--force` run with fewer masses,
+/// or a copy of a bigger dataset). No loader reads them, but they make the folder look like more
+/// data than it is. Only names a capture writes are touched: anything else in the folder stays.
+fn remove_stale_clips(clips_dir: &Path, manifest: &Manifest) -> Result<(), DatasetError> {
+    let listed: std::collections::HashSet<&str> = manifest
+        .clips
+        .iter()
+        .filter_map(|entry| entry.file.strip_prefix("clips/"))
+        .collect();
+    let io_error = |path: &Path, source| DatasetError::RemoveStale {
+        path: path.to_path_buf(),
+        source,
+    };
+    let entries = std::fs::read_dir(clips_dir).map_err(|e| io_error(clips_dir, e))?;
+    for entry in entries {
+        let entry = entry.map_err(|e| io_error(clips_dir, e))?;
+        let name = entry.file_name();
+        let Some(name) = name.to_str() else { continue };
+        if is_stale(name, &listed) && entry.file_type().is_ok_and(|t| t.is_file()) {
+            std::fs::remove_file(entry.path()).map_err(|e| io_error(&entry.path(), e))?;
+        }
+    }
+    Ok(())
+}
+
+/// Whether the file `name` in `clips/` is a clip outside `listed`, or a clip's temporary file
+/// (`.{clip}.{pid}-{n}.tmp`, as `write_atomic` names them).
+fn is_stale(name: &str, listed: &std::collections::HashSet<&str>) -> bool {
+    let temporary_of = name
+        .strip_prefix('.')
+        .and_then(|n| n.strip_suffix(".tmp"))
+        .and_then(|n| n.rsplit_once('.'))
+        .map(|(clip, _writer)| clip);
+    match temporary_of {
+        Some(clip) => ClipEntry::is_clip_file_name(clip),
+        None => ClipEntry::is_clip_file_name(name) && !listed.contains(name),
+    }
 }
 
 fn capture_one(
