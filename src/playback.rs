@@ -48,8 +48,8 @@ impl Playback {
     ///
     /// # Errors
     ///
-    /// [`PipelineError::Format`] for a record [`MotionRecord::check`] refuses, one without
-    /// frames, or a rotation of zero length.
+    /// [`PipelineError::Format`] for a record [`MotionRecord::check`] refuses (which includes
+    /// a rotation far from unit length), or one without frames.
     pub fn from_record(record: &MotionRecord) -> Result<Self, PipelineError> {
         record.check()?;
         if record.frames == 0 {
@@ -57,50 +57,30 @@ impl Playback {
                 reason: "the record has no frames".into(),
             });
         }
-        let rotation = |what: &str, frame: usize, xyzw: [f32; 4]| {
-            let q = DQuat::from_xyzw(
-                f64::from(xyzw[0]),
-                f64::from(xyzw[1]),
-                f64::from(xyzw[2]),
-                f64::from(xyzw[3]),
-            );
-            if q.length() < 1e-6 {
-                return Err(PipelineError::Format {
-                    reason: format!("frame {frame}: {what} is not a rotation (length 0)"),
-                });
-            }
-            Ok(q.normalize())
-        };
+        let rotation = |xyzw: [f32; 4]| DQuat::from_array(xyzw.map(f64::from)).normalize();
         let point = |p: [f32; 3]| DVec3::from(p.map(f64::from));
         let object_poses = (0..record.frames)
             .map(|f| {
-                let q = rotation("object_rotation_xyzw", f, record.object_rotation_xyzw[f])?;
-                Ok(RigidTransform::new(
-                    q,
+                RigidTransform::new(
+                    rotation(record.object_rotation_xyzw[f]),
                     point(record.object_translation_m[f]),
-                ))
+                )
             })
-            .collect::<Result<_, PipelineError>>()?;
-        let hand = |side: &str, hand: &crate::export::HandRecord, f: usize| {
-            let what = format!("{side}.wrist_rotation_xyzw");
+            .collect();
+        let hand = |hand: &crate::export::HandRecord, f: usize| {
             let mut angles = [0.0; macs_core::hand::DOF_COUNT];
             for (angle, stored) in angles.iter_mut().zip(&hand.joint_angles_rad[f]) {
                 *angle = f64::from(*stored);
             }
-            Ok::<_, PipelineError>(HandParams {
+            HandParams {
                 translation: point(hand.wrist_translation_m[f]),
-                rotation: rotation(&what, f, hand.wrist_rotation_xyzw[f])?,
+                rotation: rotation(hand.wrist_rotation_xyzw[f]),
                 pose: HandPose::clamped(angles),
-            })
+            }
         };
         let hands = (0..record.frames)
-            .map(|f| {
-                Ok([
-                    hand("left", &record.left, f)?,
-                    hand("right", &record.right, f)?,
-                ])
-            })
-            .collect::<Result<_, PipelineError>>()?;
+            .map(|f| [hand(&record.left, f), hand(&record.right, f)])
+            .collect();
         Ok(Self {
             fps: record.fps,
             object_poses,
@@ -213,7 +193,7 @@ mod tests {
         assert!(
             error
                 .to_string()
-                .contains("frame 3: right.wrist_rotation_xyzw"),
+                .contains("right.wrist_rotation_xyzw in frame 3 has length 0"),
             "{error}"
         );
         broken.frames = 4;

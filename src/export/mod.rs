@@ -11,4 +11,6 @@ mod npz;
 mod record;
 
 pub use glb::{motion_to_glb, write_glb};
-pub use record::{FORMAT_NAME, FORMAT_VERSION, HandRecord, MotionRecord};
+pub use record::{
+    FORMAT_NAME, FORMAT_VERSION, HandRecord, MotionRecord, QUATERNION_LENGTH_TOLERANCE,
+};

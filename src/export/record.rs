@@ -134,7 +134,8 @@ impl MotionRecord {
 
     /// Whether this is a record of this version: its format name and version, a positive
     /// `fps` and `mass_kg`, `frames` rows in every per-frame array, one vertex count, 23 angles
-    /// a frame, and only finite numbers. The writers check it as the readers do, so that a
+    /// a frame, only finite numbers, and rotations of unit length (within
+    /// [`QUATERNION_LENGTH_TOLERANCE`]). The writers check it as the readers do, so that a
     /// record edited or trimmed by hand fails with the array's name before any file is
     /// written, rather than as a panic or as a JSON file whose NaN became `null`.
     ///
@@ -168,6 +169,7 @@ impl MotionRecord {
             None,
             |r| *r,
         )?;
+        check_unit_length("object_rotation_xyzw", &self.object_rotation_xyzw)?;
         let vertices = self.left.contact_probabilities.first().map(Vec::len);
         for (side, hand) in ["left", "right"].into_iter().zip(self.hands()) {
             let name = |array: &str| format!("{side}.{array}");
@@ -192,6 +194,7 @@ impl MotionRecord {
                 None,
                 |r| *r,
             )?;
+            check_unit_length(&name("wrist_rotation_xyzw"), &hand.wrist_rotation_xyzw)?;
             columns.check(
                 &name("joint_angles_rad"),
                 &hand.joint_angles_rad,
@@ -213,6 +216,28 @@ impl MotionRecord {
         }
         Ok(())
     }
+}
+
+/// How far a stored rotation's length may be from 1. The writers leave f32 rounding (about
+/// 1e-7); the slack admits quaternions typed by hand to four decimals, and refuses a zero, a
+/// scaled or a half-edited one, which every consumer would read as some other rotation or none.
+pub const QUATERNION_LENGTH_TOLERANCE: f64 = 1e-3;
+
+/// Every row of `rows` is a unit quaternion, to [`QUATERNION_LENGTH_TOLERANCE`].
+fn check_unit_length(name: &str, rows: &[[f32; 4]]) -> Result<(), PipelineError> {
+    for (frame, xyzw) in rows.iter().enumerate() {
+        let length = xyzw
+            .iter()
+            .map(|&v| f64::from(v).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        if (length - 1.0).abs() > QUATERNION_LENGTH_TOLERANCE {
+            return Err(format_error(format!(
+                "{name} in frame {frame} has length {length:.4}; a rotation is a unit quaternion"
+            )));
+        }
+    }
+    Ok(())
 }
 
 pub(super) fn format_error(error: impl std::fmt::Display) -> PipelineError {
@@ -358,6 +383,19 @@ mod tests {
             "right.contact_probabilities has 6 values in frame 1, not 5",
         );
         refused(&|r| r.fps = 0.0, "fps is 0, not positive");
+        // A rotation scaled, or zeroed, is some other rotation or none for every consumer.
+        refused(
+            &|r| r.object_rotation_xyzw[2] = r.object_rotation_xyzw[2].map(|v| 2.0 * v),
+            "object_rotation_xyzw in frame 2 has length 2.0000",
+        );
+        refused(
+            &|r| r.left.wrist_rotation_xyzw[1] = [0.0; 4],
+            "left.wrist_rotation_xyzw in frame 1 has length 0.0000",
+        );
+        // Four decimals typed by hand (a length of 1.00008) are a rotation still.
+        let mut typed = record.clone();
+        typed.right.wrist_rotation_xyzw[0] = [0.0, 0.6, 0.0, 0.8001];
+        assert!(typed.to_json_bytes().is_ok());
     }
 
     #[test]
