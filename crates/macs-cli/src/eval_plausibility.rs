@@ -12,6 +12,7 @@ use anyhow::Context;
 use macs::Motion;
 use macs::core::burn::tensor::Device;
 use macs::core::metrics::{FrameContact, Plausibility, PlausibilityTally, counts_for_touch};
+use macs::core::nets::BaselineKind;
 use macs::fit::{FitConfig, FitWeights};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -96,7 +97,10 @@ pub fn evaluate(
     }
     let device = Device::flex();
     let conditions = ours.conditions();
-    for (method, kind) in [("VAE", "vae"), ("VAE-GAN", "vaegan")] {
+    for (method, kind) in [
+        ("VAE", BaselineKind::Vae),
+        ("VAE-GAN", BaselineKind::VaeGan),
+    ] {
         // Table 2 measures fitted hands: a baseline needs its hand half here.
         let Some(generators) =
             baseline_generators(weights, kind, &device)?.filter(Generators::has_hands)

@@ -20,9 +20,10 @@ use macs::core::metrics::{
     wrist_opening_m,
 };
 use macs::core::nets::{
-    BaselineGenerator, FrameKeypoints, HandGenerator, KEYPOINT_CHANNELS, MotionRequest,
-    Recognition, Recognizer, RecognizerConfig, RecognizerInput, TrajGenerator, action_accuracy,
-    load_weights, parse_config, recognizer_batch, trajectory_from_poses,
+    BaselineGenerator, BaselineKind, BaselineTarget, FrameKeypoints, HandGenerator,
+    KEYPOINT_CHANNELS, MotionRequest, Recognition, Recognizer, RecognizerConfig, RecognizerInput,
+    TrajGenerator, action_accuracy, baseline_network_name, load_weights, parse_config,
+    recognizer_batch, trajectory_from_poses,
 };
 use macs::core::rotation::RigidTransform;
 use ndarray::ArrayView3;
@@ -255,7 +256,10 @@ pub fn evaluate(
     let conditions = ours.conditions();
     let actions: Vec<Action> = conditions.iter().filter_map(|r| r.action).collect();
     let mut sources = vec![("Ours", generated_by(ours, conditions.clone()))];
-    for (name, kind) in [("VAE", "vae"), ("VAE-GAN", "vaegan")] {
+    for (name, kind) in [
+        ("VAE", BaselineKind::Vae),
+        ("VAE-GAN", BaselineKind::VaeGan),
+    ] {
         if let Some(generators) = baseline_generators(settings.weights, kind, &device)? {
             let generated = generators
                 .generate(&conditions, frames, settings.seed, &device)
@@ -413,27 +417,33 @@ fn generated_by(ours: &OurMotions, requests: Vec<MotionRequest>) -> Generated {
 /// The baseline pair `<kind>_traj` and `<kind>_hand` from `dir`, if both are there.
 pub fn baseline_generators(
     dir: &Path,
-    kind: &str,
+    kind: BaselineKind,
     device: &Device,
 ) -> anyhow::Result<Option<Generators>> {
-    let load = |target: &str| -> anyhow::Result<Option<BaselineGenerator>> {
-        let name = format!("{kind}_{target}");
-        read_network(dir, &name)?
+    let load = |target| -> anyhow::Result<Option<BaselineGenerator>> {
+        let name = baseline_network_name(kind, target);
+        read_network(dir, name)?
             .map(|(config, weights)| {
                 BaselineGenerator::load(&config, &weights, device)
-                    .with_context(|| format!("loading {}", dir.join(&name).display()))
+                    .with_context(|| format!("loading {}", dir.join(name).display()))
             })
             .transpose()
     };
-    Ok(match (load("traj")?, load("hand")?) {
-        (Some(traj), hands) => Some(Generators::Baseline(Box::new(traj), hands.map(Box::new))),
-        (None, Some(_)) => bail!(
-            "{} has {kind}_hand but no {kind}_traj: the hand half needs the trajectories of its own \
-             baseline",
-            dir.display()
-        ),
-        (None, None) => None,
-    })
+    Ok(
+        match (
+            load(BaselineTarget::Trajectory)?,
+            load(BaselineTarget::Hands)?,
+        ) {
+            (Some(traj), hands) => Some(Generators::Baseline(Box::new(traj), hands.map(Box::new))),
+            (None, Some(_)) => bail!(
+                "{} has {} but no {}: the hand half needs the trajectories of its own baseline",
+                dir.display(),
+                baseline_network_name(kind, BaselineTarget::Hands),
+                baseline_network_name(kind, BaselineTarget::Trajectory),
+            ),
+            (None, None) => None,
+        },
+    )
 }
 
 /// The paper's Table 1, for the column beside ours: (diversity, multimodality) of hands, then
@@ -592,8 +602,7 @@ mod tests {
     use macs::core::glam::DVec3;
     use macs::core::hand::KEYPOINT_COUNT;
     use macs::core::nets::{
-        BaselineConfig, BaselineKind, BaselineTarget, ContactDataStats, HandDataStats,
-        TrajDataStats, half_precision_weights,
+        BaselineConfig, ContactDataStats, HandDataStats, TrajDataStats, half_precision_weights,
     };
     use macs::core::rotation::Rotation6d;
 
@@ -635,7 +644,7 @@ mod tests {
             BaselineTarget::Trajectory,
             &device,
         );
-        let generators = baseline_generators(dir.path(), "vae", &device)
+        let generators = baseline_generators(dir.path(), BaselineKind::Vae, &device)
             .unwrap()
             .unwrap();
         assert!(!generators.has_hands());
@@ -671,15 +680,10 @@ mod tests {
             BaselineTarget::Hands,
             &device,
         );
-        let error = baseline_generators(dir.path(), "vaegan", &device)
+        let error = baseline_generators(dir.path(), BaselineKind::VaeGan, &device)
             .err()
             .unwrap();
         assert!(format!("{error}").contains("no vaegan_traj"), "{error}");
-        assert!(
-            baseline_generators(dir.path(), "other", &device)
-                .unwrap()
-                .is_none()
-        );
     }
 
     /// A clip seen as generated motion (poses and world keypoints) must give the recognisers
