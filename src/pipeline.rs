@@ -60,8 +60,8 @@ pub const MAX_MASS_GUIDANCE: f32 = 10.0;
 /// Shortest drawn path (metres) worth timing: below it the object is simply held.
 const MIN_PATH_M: f64 = 1e-3;
 
-/// Standard deviation (frames) of the temporal smoothing of the hands on objects other than
-/// the training sphere (paper Sec. 3.2).
+/// Standard deviation (frames) of the temporal smoothing of the hands and the object, for
+/// objects other than the training sphere (paper Sec. 3.2).
 const UNSEEN_OBJECT_SMOOTHING_FRAMES: f64 = 3.0;
 
 /// The trained cascade, ready to synthesize.
@@ -128,9 +128,9 @@ impl Pipeline {
 
     /// This pipeline with `fit` in place of the default fit settings
     /// ([`FitConfig::non_penetrating`]): for ablations such as a fit without L_touch or L_col,
-    /// or the paper's weights as they are ([`FitConfig::default`]). Its
-    /// `smoothing_sigma_frames` is not used: each request sets it, the paper's σ = 3 frames
-    /// for objects other than the training sphere and none for the sphere.
+    /// or the paper's weights as they are ([`FitConfig::default`]). The temporal smoothing is
+    /// not part of it: the paper's σ = 3 frames applies to objects other than the training
+    /// sphere, whatever the fit.
     ///
     /// # Errors
     ///
@@ -254,7 +254,8 @@ impl Pipeline {
             .collect();
         let contacts_s = clock.lap();
         enter(Stage::Fit)?;
-        let hands = self.fit(&object, request, &object_poses, &keypoints, &contacts)?;
+        let (hands, object_poses) =
+            self.fit(&object, request, object_poses, &keypoints, &contacts)?;
         let timings = StageTimings {
             trajectory_s,
             hands_s,
@@ -311,7 +312,8 @@ impl Pipeline {
             .predict(&[&object_poses], &[&keypoints], &[condition], &self.device)?
             .remove(0);
         let contacts_s = clock.lap();
-        let hands = self.fit(&object, request, &object_poses, &keypoints, &contacts)?;
+        let (hands, object_poses) =
+            self.fit(&object, request, object_poses, &keypoints, &contacts)?;
         Ok(Motion {
             timings: StageTimings {
                 contacts_s,
@@ -379,30 +381,35 @@ impl Pipeline {
         DVec3::new(training[0].into(), training[1].into(), training[2].into()) - mean
     }
 
+    /// Fits both hands to `keypoints` and `contacts` against the object at `object_poses`.
+    /// For objects other than the training sphere, hands and object are then smoothed together
+    /// (paper Sec. 3.2), and the smoothed poses come back with the hands.
     fn fit(
         &self,
         object: &Object,
         request: &Request,
-        object_poses: &[RigidTransform],
+        object_poses: Vec<RigidTransform>,
         keypoints: &[FrameKeypoints],
         contacts: &[FrameContacts],
-    ) -> Result<Vec<macs_fit::FittedFrame>, PipelineError> {
+    ) -> Result<(Vec<macs_fit::FittedFrame>, Vec<RigidTransform>), PipelineError> {
         let targets = SequenceTargets {
             keypoints: keypoints.to_vec(),
             contact_probabilities: contacts.to_vec(),
-            object_poses: object_poses.to_vec(),
+            object_poses,
         };
-        let config = FitConfig {
-            smoothing_sigma_frames: (!request.object.is_training_sphere())
-                .then_some(UNSEEN_OBJECT_SMOOTHING_FRAMES),
-            ..self.fit
-        };
-        Ok(fit_sequence(
+        let mut hands = fit_sequence(&self.hand_models, Some(object), &targets, &self.fit)?;
+        if request.object.is_training_sphere() {
+            return Ok((hands, targets.object_poses));
+        }
+        let smoothed = macs_fit::smooth_fitted(
             &self.hand_models,
             Some(object),
             &targets,
-            &config,
-        )?)
+            &mut hands,
+            UNSEEN_OBJECT_SMOOTHING_FRAMES,
+            &self.fit,
+        )?;
+        Ok((hands, smoothed))
     }
 }
 

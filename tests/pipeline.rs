@@ -340,23 +340,49 @@ fn unseen_objects_from_shapes_and_mesh_files_are_held_and_smoothed() {
         // parameters, and the stored meshes are still the model posed by them, so what a game
         // plays from the parameters is what was measured.
         let frame = &motion.hands[60];
-        let posed = right.pose(&frame.params[1]).vertices();
-        assert_eq!(frame.vertices[1], posed, "{object:?}");
-        // And smoothed they are: the same fit without smoothing gives other parameters.
+        let posed = right.pose(&frame.params[1]);
+        assert_eq!(frame.vertices[1], posed.vertices(), "{object:?}");
+        // The diagnostics describe those smoothed hands against the smoothed object, not the
+        // fit before smoothing: the keypoint error from the stored skeleton, the penetration
+        // from the stored meshes and poses.
+        let error_mm = 1e3
+            * posed
+                .skeleton()
+                .keypoints()
+                .iter()
+                .zip(&motion.keypoints[60][1])
+                .map(|(k, target)| k.distance(*target))
+                .sum::<f64>()
+            / macs::core::hand::KEYPOINT_COUNT as f64;
+        let diagnostics = &frame.diagnostics;
+        assert!(
+            (diagnostics[1].keypoint_error_mm - error_mm).abs() < 1e-6,
+            "{object:?}: {} against {error_mm} mm",
+            diagnostics[1].keypoint_error_mm
+        );
+        for (frame, contact) in motion.hands.iter().zip(&contacts) {
+            let deepest = frame.diagnostics[0]
+                .max_penetration_mm
+                .max(frame.diagnostics[1].max_penetration_mm);
+            assert!(
+                (deepest - contact.max_penetration_mm).abs() < 1e-6,
+                "{object:?}: {deepest} against {} mm",
+                contact.max_penetration_mm
+            );
+        }
+        // And smoothed they are, the object with them: fitted against the smoothed poses
+        // without smoothing, the hands come out elsewhere; and the smoothed object keeps the
+        // hands on it (the lift is held in most frames, above).
         let targets = macs::fit::SequenceTargets {
             keypoints: motion.keypoints.clone(),
             contact_probabilities: motion.contacts.clone(),
             object_poses: motion.object_poses.clone(),
         };
-        let unsmoothed = macs::fit::FitConfig {
-            smoothing_sigma_frames: None,
-            ..*pipeline().fit_config()
-        };
         let fitted = macs::fit::fit_sequence(
             pipeline().hand_models(),
             Some(&motion.object),
             &targets,
-            &unsmoothed,
+            pipeline().fit_config(),
         )
         .unwrap();
         let moved = fitted[60].params[1]

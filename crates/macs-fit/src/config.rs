@@ -59,11 +59,6 @@ pub struct FitConfig {
     pub relative_tolerance: f64,
     /// Initial Marquardt damping.
     pub initial_damping: f64,
-    /// Standard deviation (frames) of the Gaussian temporal smoothing after the fit; the paper
-    /// uses 3 for objects other than the training spheres. It smooths the hand parameters,
-    /// which the vertices are then skinned from ([`smooth_params`](crate::smooth_params)).
-    /// `None` = off.
-    pub smoothing_sigma_frames: Option<f64>,
     /// Deepest penetration (mm) a hand may keep after the fit of Eq. 15. A squared penalty
     /// leaves a vertex where the keypoints' pull balances it, often millimetres deep; a hand
     /// deeper than this is solved again from its solution with λ_col ten times larger and a
@@ -102,7 +97,6 @@ impl Default for FitConfig {
             max_fresh_iterations: 40,
             relative_tolerance: 1e-4,
             initial_damping: 1e-3,
-            smoothing_sigma_frames: None,
             penetration_tolerance_mm: None,
             collision_margin_mm: 0.0,
         }
@@ -152,7 +146,7 @@ impl FitConfig {
     }
 
     /// Whether every setting is one the solver can work with: weights, tolerances and margins
-    /// finite and not negative, a damping and a smoothing width above 0, a contact threshold
+    /// finite and not negative, a damping above 0, a contact threshold
     /// in 0–1 and at least one iteration from a fresh start. A NaN weight would make the
     /// cost NaN, which stops the solver before its first step and returns the hands unfitted
     /// with no error; a configuration read from a file can hold one.
@@ -187,13 +181,7 @@ impl FitConfig {
         {
             return Err(invalid(setting, value, "a finite value of at least 0"));
         }
-        let positive = [
-            ("initial_damping", self.initial_damping),
-            (
-                "smoothing_sigma_frames",
-                self.smoothing_sigma_frames.unwrap_or(1.0),
-            ),
-        ];
+        let positive = [("initial_damping", self.initial_damping)];
         if let Some((setting, value)) = positive
             .into_iter()
             .find(|(_, v)| !(v.is_finite() && *v > 0.0))
@@ -265,13 +253,6 @@ mod tests {
                 ..paper
             },
             "max_fresh_iterations",
-        );
-        refused(
-            FitConfig {
-                smoothing_sigma_frames: Some(0.0),
-                ..paper
-            },
-            "smoothing_sigma_frames",
         );
         refused(
             FitConfig {

@@ -121,6 +121,11 @@ impl FrameProblem<'_> {
         (params, diagnostics)
     }
 
+    /// The diagnostics of `params` as they are, no step taken (one cost evaluation).
+    pub fn measure(&self, params: &HandParams) -> FrameDiagnostics {
+        self.solve(*params, 1).1
+    }
+
     fn evaluate(&self, params: &HandParams) -> Evaluation {
         let weights = &self.config.weights;
         let posed = self.model.pose(params);

@@ -20,8 +20,8 @@ pub use error::FitError;
 pub use frame::{FrameDiagnostics, FrameProblem, PlacedObject, initial_params};
 pub use normal_equations::{NormalEquations, ParamMatrix, ParamVector};
 pub use sequence::{
-    FittedFrame, SequenceTargets, check_keypoints, check_object_poses, fit_sequence,
+    FittedFrame, SequenceTargets, check_keypoints, check_object_poses, fit_sequence, smooth_fitted,
 };
-pub use smoothing::smooth_params;
+pub use smoothing::{smooth_params, smooth_poses};
 
 pub use macs_core as core;

@@ -8,7 +8,7 @@ use macs_core::rotation::RigidTransform;
 use crate::config::{FitConfig, PUSH_OUT_MARGIN_MM};
 use crate::error::FitError;
 use crate::frame::{FrameDiagnostics, FrameProblem, PALM_KEYPOINTS, PlacedObject, initial_params};
-use crate::smoothing::smooth_params;
+use crate::smoothing::{smooth_params, smooth_poses};
 
 /// What a clip should look like: per-frame keypoint targets of both hands (left first), per-vertex
 /// contact probabilities, and where the object is.
@@ -25,7 +25,7 @@ pub struct SequenceTargets {
 /// One frame of a fitted clip.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FittedFrame {
-    /// Hand parameters, `[left, right]` (temporally smoothed when asked for).
+    /// Hand parameters, `[left, right]`.
     pub params: [HandParams; 2],
     /// Hand vertices in the world, `[left, right]`: the hand models posed by `params`.
     pub vertices: [Vec<DVec3>; 2],
@@ -58,25 +58,82 @@ pub fn fit_sequence(
         || fit_hand(&hands[0], 0, object, targets, config),
         || fit_hand(&hands[1], 1, object, targets, config),
     );
-    let (mut left_params, left_diagnostics): (Vec<HandParams>, Vec<FrameDiagnostics>) =
-        left.into_iter().unzip();
-    let (mut right_params, right_diagnostics): (Vec<HandParams>, Vec<FrameDiagnostics>) =
-        right.into_iter().unzip();
-    if let Some(sigma) = config.smoothing_sigma_frames {
-        smooth_params(&mut left_params, sigma);
-        smooth_params(&mut right_params, sigma);
-    }
-    let frames = left_params
+    let frames = left
         .into_iter()
-        .zip(right_params)
-        .zip(left_diagnostics.into_iter().zip(right_diagnostics))
-        .map(|((pl, pr), (dl, dr))| FittedFrame {
+        .zip(right)
+        .map(|((pl, dl), (pr, dr))| FittedFrame {
             vertices: [hands[0].pose(&pl).vertices(), hands[1].pose(&pr).vertices()],
             params: [pl, pr],
             diagnostics: [dl, dr],
         })
         .collect();
     Ok(frames)
+}
+
+/// The paper's temporal smoothing of a clip [`fit_sequence`] fitted to `targets`, for objects
+/// other than the training spheres: the hands' parameters and the object's poses go through
+/// one Gaussian of `sigma_frames` ([`smooth_params`], [`smooth_poses`]), the vertices are
+/// skinned again, and every frame's diagnostics are measured again, on the smoothed hands
+/// against the smoothed object. So a record's keypoint error and penetration describe the
+/// hands it holds; `iterations` stays what the fit spent. Returns the smoothed object poses
+/// (none when `targets` has none).
+///
+/// # Errors
+///
+/// [`FitError`] for what [`fit_sequence`] refuses, `frames` of another length than the
+/// targets, or a `sigma_frames` that is not a positive number.
+pub fn smooth_fitted(
+    hands: &[HandModel; 2],
+    object: Option<&Object>,
+    targets: &SequenceTargets,
+    frames: &mut [FittedFrame],
+    sigma_frames: f64,
+    config: &FitConfig,
+) -> Result<Vec<RigidTransform>, FitError> {
+    config.check()?;
+    validate(hands, object, targets)?;
+    if frames.len() != targets.keypoints.len() {
+        return Err(FitError::FrameCountMismatch {
+            what: "fitted frames",
+            expected: targets.keypoints.len(),
+            got: frames.len(),
+        });
+    }
+    if !(sigma_frames.is_finite() && sigma_frames > 0.0) {
+        return Err(FitError::InvalidConfig {
+            setting: "smoothing sigma (frames)",
+            value: sigma_frames,
+            needs: "a positive number",
+        });
+    }
+    let mut object_poses = targets.object_poses.clone();
+    smooth_poses(&mut object_poses, sigma_frames);
+    for (hand, model) in hands.iter().enumerate() {
+        let mut smoothed: Vec<HandParams> = frames.iter().map(|f| f.params[hand]).collect();
+        smooth_params(&mut smoothed, sigma_frames);
+        for (index, frame) in frames.iter_mut().enumerate() {
+            let params = &smoothed[index];
+            let contacts = contacts_of(targets, index, hand, config);
+            let problem = FrameProblem {
+                model,
+                targets: &targets.keypoints[index][hand],
+                contacts: &contacts,
+                object: object.map(|object| PlacedObject {
+                    object,
+                    pose: object_poses[index],
+                }),
+                previous: index.checked_sub(1).map(|i| &smoothed[i]),
+                config,
+            };
+            frame.diagnostics[hand] = FrameDiagnostics {
+                iterations: frame.diagnostics[hand].iterations,
+                ..problem.measure(params)
+            };
+            frame.params[hand] = *params;
+            frame.vertices[hand] = model.pose(params).vertices();
+        }
+    }
+    Ok(object_poses)
 }
 
 /// Past this mean keypoint error (mm) a warm-started frame is retried from a fresh alignment.
@@ -93,18 +150,7 @@ fn fit_hand(
         Vec::with_capacity(targets.keypoints.len());
     for (frame, keypoints) in targets.keypoints.iter().enumerate() {
         let frame_targets = &keypoints[hand];
-        let contacts: Vec<u32> = targets
-            .contact_probabilities
-            .get(frame)
-            .map(|p| {
-                p[hand]
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, b)| **b > config.contact_threshold)
-                    .map(|(v, _)| v as u32)
-                    .collect()
-            })
-            .unwrap_or_default();
+        let contacts = contacts_of(targets, frame, hand, config);
         let previous = results.last().map(|(p, _)| *p);
         // Carry the previous solution along with the targets' palm: a hand that moves with a
         // carried object then starts where it will end, and needs only a confirming step.
@@ -146,6 +192,28 @@ fn fit_hand(
         results.push(push_out(&problem, result));
     }
     results
+}
+
+/// The vertices of `hand` that `targets` asks to touch the object in `frame`: those with a
+/// contact probability above the threshold (none without probabilities).
+fn contacts_of(
+    targets: &SequenceTargets,
+    frame: usize,
+    hand: usize,
+    config: &FitConfig,
+) -> Vec<u32> {
+    targets
+        .contact_probabilities
+        .get(frame)
+        .map(|p| {
+            p[hand]
+                .iter()
+                .enumerate()
+                .filter(|(_, b)| **b > config.contact_threshold)
+                .map(|(v, _)| v as u32)
+                .collect()
+        })
+        .unwrap_or_default()
 }
 
 /// Re-solves the frame with ever stiffer collision while it stays deeper in the object than

@@ -1,13 +1,16 @@
-//! Gaussian smoothing along time, which the paper applies to the hands for objects other than
-//! the training spheres (σ = 3 frames).
+//! Gaussian smoothing along time, which the paper applies to the hands and the object for
+//! objects other than the training spheres (σ = 3 frames).
 //!
-//! The paper smooths the vertices. Here the parameters they are skinned from are smoothed
-//! instead, and the vertices skinned again: a game that plays the clip from its parameters
-//! (`Motion::sample_at`, a glTF skeleton) then sees the very hands the contact measures and
-//! the viewer see, not an unsmoothed fit beside smoothed meshes.
+//! The paper smooths the vertices. Here the parameters they are skinned from (the hands'
+//! placements and joint angles, the object's pose) are smoothed instead, and the vertices
+//! skinned again: a game that plays the clip from its parameters (`Motion::sample_at`, a glTF
+//! skeleton) then sees the very hands the contact measures and the viewer see. Hands and
+//! object go through one kernel, so a hand that carries the object stays on it: smoothing the
+//! hands alone moved them off a thrown box by up to 87 mm and 18 mm into it.
 
 use glam::{DQuat, DVec3};
 use macs_core::hand::{DOF_COUNT, HandParams, HandPose};
+use macs_core::rotation::RigidTransform;
 
 /// Smooths a hand's parameters over time with a Gaussian of `sigma_frames`, in place:
 /// translations and joint angles as weighted means, rotations as the normalised weighted mean
@@ -18,32 +21,91 @@ use macs_core::hand::{DOF_COUNT, HandParams, HandPose};
 /// padded), so a still hand stays exactly still and the clip keeps its length. Angles stay
 /// within their limits, being weighted means of angles within them.
 pub fn smooth_params(params: &mut [HandParams], sigma_frames: f64) {
-    if sigma_frames.is_nan() || sigma_frames <= 0.0 || params.len() < 2 {
-        return;
-    }
-    let original = params.to_vec();
-    for (i, out) in params.iter_mut().enumerate() {
-        let reference = original[i].rotation;
-        let mut translation = DVec3::ZERO;
-        let mut rotation = DQuat::from_xyzw(0.0, 0.0, 0.0, 0.0);
+    smooth_each(params, sigma_frames, |original, i, window| {
+        let mut placement = PlacementMean::around(original[i].rotation);
         let mut angles = [0.0; DOF_COUNT];
-        let mut total = 0.0;
-        for (j, weight) in gaussian_window(i, original.len(), sigma_frames) {
+        for (j, weight) in window {
             let frame = &original[j];
-            translation += frame.translation * weight;
-            let q = frame.rotation;
-            let aligned = if q.dot(reference) < 0.0 { -q } else { q };
-            rotation += aligned * weight;
+            placement.add(frame.translation, frame.rotation, weight);
             for (sum, angle) in angles.iter_mut().zip(frame.pose.angles()) {
                 *sum += angle * weight;
             }
-            total += weight;
         }
-        *out = HandParams {
-            translation: translation / total,
-            rotation: rotation.normalize(),
-            pose: HandPose::clamped(angles.map(|a| a / total)),
+        let (translation, rotation) = placement.mean();
+        HandParams {
+            translation,
+            rotation,
+            pose: HandPose::clamped(angles.map(|a| a / placement.total)),
+        }
+    });
+}
+
+/// Smooths an object's poses over time exactly as [`smooth_params`] smooths a hand's
+/// placement, so that hands and object smoothed together keep their relative placement.
+pub fn smooth_poses(poses: &mut [RigidTransform], sigma_frames: f64) {
+    smooth_each(poses, sigma_frames, |original, i, window| {
+        let mut placement = PlacementMean::around(original[i].rotation);
+        for (j, weight) in window {
+            placement.add(original[j].translation, original[j].rotation, weight);
+        }
+        let (translation, rotation) = placement.mean();
+        RigidTransform::new(rotation, translation)
+    });
+}
+
+/// Replaces every item by `mean(original, i, window)`, the window being the frames within 3σ
+/// of `i` with their Gaussian weights; nothing to do for a NaN, zero or negative σ or a single
+/// frame.
+fn smooth_each<T: Clone>(
+    items: &mut [T],
+    sigma_frames: f64,
+    mean: impl Fn(&[T], usize, &mut dyn Iterator<Item = (usize, f64)>) -> T,
+) {
+    if sigma_frames.is_nan() || sigma_frames <= 0.0 || items.len() < 2 {
+        return;
+    }
+    let original = items.to_vec();
+    for (i, out) in items.iter_mut().enumerate() {
+        *out = mean(
+            &original,
+            i,
+            &mut gaussian_window(i, original.len(), sigma_frames),
+        );
+    }
+}
+
+/// A weighted mean of placements: translations averaged, quaternions summed in the hemisphere
+/// of a reference rotation (a quaternion and its negation are one rotation) and normalised.
+struct PlacementMean {
+    reference: DQuat,
+    translation: DVec3,
+    rotation: DQuat,
+    total: f64,
+}
+
+impl PlacementMean {
+    fn around(reference: DQuat) -> Self {
+        Self {
+            reference,
+            translation: DVec3::ZERO,
+            rotation: DQuat::from_xyzw(0.0, 0.0, 0.0, 0.0),
+            total: 0.0,
+        }
+    }
+
+    fn add(&mut self, translation: DVec3, rotation: DQuat, weight: f64) {
+        let aligned = if rotation.dot(self.reference) < 0.0 {
+            -rotation
+        } else {
+            rotation
         };
+        self.translation += translation * weight;
+        self.rotation += aligned * weight;
+        self.total += weight;
+    }
+
+    fn mean(&self) -> (DVec3, DQuat) {
+        (self.translation / self.total, self.rotation.normalize())
     }
 }
 
@@ -115,5 +177,52 @@ mod tests {
             .collect();
         smooth_params(&mut jitter, 3.0);
         assert!(jitter[20].translation.y.abs() < 1e-6);
+    }
+
+    #[test]
+    fn an_object_smoothed_with_its_hand_keeps_the_grip() {
+        // A hand rigidly attached to an object that turns and accelerates: smoothed with one
+        // kernel, the hand is still where the grip puts it on the smoothed object.
+        let grip = RigidTransform::new(DQuat::from_rotation_x(0.3), DVec3::new(0.0, -0.05, 0.1));
+        let mut poses: Vec<RigidTransform> = (0..30)
+            .map(|i| {
+                let t = i as f64 / 30.0;
+                RigidTransform::new(
+                    DQuat::from_rotation_y(2.0 * t * t),
+                    DVec3::new(0.0, 1.0 + 0.5 * 9.81 * t * t, -0.35),
+                )
+            })
+            .collect();
+        let mut hands: Vec<HandParams> = poses
+            .iter()
+            .map(|pose| {
+                let held = pose.compose(grip);
+                HandParams {
+                    translation: held.translation,
+                    rotation: held.rotation,
+                    pose: HandPose::clamped([0.0; DOF_COUNT]),
+                }
+            })
+            .collect();
+        let raw = poses.clone();
+        smooth_poses(&mut poses, 3.0);
+        smooth_params(&mut hands, 3.0);
+        let moved = poses[15].translation.distance(raw[15].translation);
+        assert!(moved > 1e-3, "the object itself is smoothed ({moved} m)");
+        for (i, (pose, hand)) in poses.iter().zip(&hands).enumerate() {
+            let held = pose.compose(grip);
+            // Not exactly: the mean of the grip's turned 11 cm lever is shorter than the lever
+            // turned by the mean rotation (the paper's vertex smoothing has the same chord).
+            // Turning at 3–4 rad/s, that is 4.1 mm at most.
+            let off = held.translation.distance(hand.translation);
+            assert!(off < 4.5e-3, "frame {i}: {off} m");
+            assert!(held.rotation.angle_between(hand.rotation) < 1e-6);
+        }
+        // Smoothed alone, the hand leaves the object that accelerates at 1 g by ½·g·σ² (4.8 cm).
+        let alone = raw[15]
+            .compose(grip)
+            .translation
+            .distance(hands[15].translation);
+        assert!(alone > 4e-2, "{alone}");
     }
 }

@@ -51,9 +51,10 @@ use crate::{Motion, PipelineError};
 ///   Quaternions are unit and sign-continuous, so linear interpolation takes the short way.
 ///   Every node's static transform is the first frame, for viewers that do not play clips.
 ///
-/// The hands are skinned from the fitted parameters, which is what a game's rig can replay.
-/// [`Motion::hand_vertices`] may additionally be smoothed over time (objects other than the
-/// training sphere), so those vertices and the file's can differ by that smoothing.
+/// The hands are skinned from the fitted parameters, which is what a game's rig can replay;
+/// [`Motion::hand_vertices`] are skinned from the same parameters (smoothed, with the object's
+/// poses, for objects other than the training sphere), so the file's hands are those vertices
+/// to f32 rounding.
 ///
 /// # Example
 ///
