@@ -148,7 +148,16 @@ impl FrameProblem<'_> {
         }
         if let (Some(previous), true) = (self.previous, weights.smoothness > 0.0) {
             let moved = params.translation - previous.translation;
-            let turned = (params.rotation * previous.rotation.inverse()).to_scaled_axis();
+            // The relative turn's quaternion taken with w ≥ 0: the warm start never fixes the
+            // sign, and glam reads a w < 0 quaternion as the long way round (a 2° turn as
+            // 358°, a residual no step can reduce).
+            let relative = params.rotation * previous.rotation.inverse();
+            let turned = if relative.w < 0.0 {
+                -relative
+            } else {
+                relative
+            }
+            .to_scaled_axis();
             for axis in 0..3 {
                 equations.add_parameter(weights.smoothness * MM2_PER_M2, moved[axis], axis);
                 equations.add_parameter(weights.smoothness, turned[axis], 3 + axis);
@@ -255,5 +264,57 @@ pub fn initial_params(model: &HandModel, targets: &[DVec3; KEYPOINT_COUNT]) -> H
             translation: targets[0],
             ..HandParams::default()
         },
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use std::sync::Arc;
+
+    use glam::DQuat;
+    use macs_core::hand::{HandShape, HandTemplate, Side};
+
+    use super::*;
+
+    #[test]
+    fn the_smoothness_term_reads_a_quaternion_and_its_negation_as_one_rotation() {
+        let model = HandModel::new(
+            Arc::new(HandTemplate::procedural()),
+            Side::Right,
+            HandShape::CANONICAL,
+        )
+        .unwrap();
+        let previous = HandParams {
+            translation: DVec3::new(0.1, 1.1, -0.3),
+            rotation: DQuat::from_rotation_x(0.4),
+            ..HandParams::default()
+        };
+        let targets = model.pose(&previous).skeleton().keypoints();
+        let mut config = FitConfig::default();
+        config.weights.smoothness = 1.0;
+        // The same hand turned 2° further, once stored with w > 0 and once with w < 0.
+        let turned = HandParams {
+            rotation: DQuat::from_rotation_y(2f64.to_radians()) * previous.rotation,
+            ..previous
+        };
+        let negated = HandParams {
+            rotation: -turned.rotation,
+            ..turned
+        };
+        let cost = |params: &HandParams| {
+            FrameProblem {
+                model: &model,
+                targets: &targets,
+                contacts: &[],
+                object: None,
+                previous: Some(&previous),
+                config: &config,
+            }
+            .measure(params)
+            .cost
+        };
+        let (a, b) = (cost(&turned), cost(&negated));
+        assert!((a - b).abs() <= 1e-9 * a, "{a} against {b}");
     }
 }

@@ -160,9 +160,24 @@ impl PosedSkeleton {
         self.blended_direction(rest, influences).normalize_or(rest)
     }
 
-    /// Jacobian of the unnormalised [`Self::skin_direction`] (its length stays within a few
-    /// percent of one, so the fitter may use it as the normal's derivative).
+    /// Jacobian of [`Self::skin_direction`]: that of the blended direction `d`, projected off
+    /// `n = d/|d|` and divided by `|d|`. The blend is far from unit length on a flexed crease
+    /// (|d| = 0.92 for two bones 45° apart, 0.57 at 110°), and its raw derivative has a part
+    /// along `n`: used as the normal's derivative, it was 39 % off at 45°.
     pub fn skin_direction_jacobian(&self, rest: DVec3, influences: &[Influence]) -> PointJacobian {
+        let blended = self.blended_jacobian(rest, influences);
+        let d = self.blended_direction(rest, influences);
+        let length = d.length();
+        if length < 1e-9 {
+            // skin_direction falls back to the rest direction here; nothing to differentiate.
+            return [DVec3::ZERO; PARAM_COUNT];
+        }
+        let n = d / length;
+        blended.map(|column| (column - n * n.dot(column)) / length)
+    }
+
+    /// Jacobian of the blended, unnormalised direction `Σ wᵢ Rᵢ r`.
+    fn blended_jacobian(&self, rest: DVec3, influences: &[Influence]) -> PointJacobian {
         let mut jacobian = [DVec3::ZERO; PARAM_COUNT];
         for influence in influences {
             let turned = self.rotations[influence.joint.index()] * rest * influence.weight;
@@ -385,13 +400,23 @@ pub(crate) mod tests {
         for _ in 0..20 {
             let params = random_params(&mut rng, 1e-3);
             let posed = PosedSkeleton::new(&rig, &params);
+            // The derivative of the normal itself, which the fitter's L_touch differentiates;
+            // and of the blend before normalising, which it is built from.
             let numeric = numeric_jacobian(&params, |p| {
-                PosedSkeleton::new(&rig, p).blended_direction(rest, &influences)
+                PosedSkeleton::new(&rig, p).skin_direction(rest, &influences)
             });
             assert_jacobians_agree(
                 &posed.skin_direction_jacobian(rest, &influences),
                 &numeric,
                 "normal",
+            );
+            let numeric = numeric_jacobian(&params, |p| {
+                PosedSkeleton::new(&rig, p).blended_direction(rest, &influences)
+            });
+            assert_jacobians_agree(
+                &posed.blended_jacobian(rest, &influences),
+                &numeric,
+                "blend",
             );
             assert!((posed.skin_direction(rest, &influences).length() - 1.0).abs() < 1e-12);
         }

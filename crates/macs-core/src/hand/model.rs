@@ -253,7 +253,7 @@ impl PosedHand<'_> {
             .skin_direction(self.model.rest_normals[v], weights.of(v))
     }
 
-    /// Jacobian of [`Self::vertex_normal`] (of its unnormalised form).
+    /// Jacobian of [`Self::vertex_normal`].
     pub fn vertex_normal_jacobian(&self, v: usize) -> PointJacobian {
         let weights = self.model.template.weights();
         self.skeleton
