@@ -2,12 +2,12 @@
 //! minimisation.
 
 use glam::DVec3;
-use macs_core::hand::{FIRST_ANGLE, HandModel, HandParams, KEYPOINT_COUNT, PARAM_COUNT};
+use macs_core::hand::{DOFS, FIRST_ANGLE, HandModel, HandParams, KEYPOINT_COUNT, PARAM_COUNT};
 use macs_core::object::{Object, SurfaceQuery};
 use macs_core::rotation::RigidTransform;
 
 use crate::config::FitConfig;
-use crate::normal_equations::NormalEquations;
+use crate::normal_equations::{NormalEquations, ParamVector};
 
 /// Squared millimetres per squared metre: distances enter the cost in mm (see [`crate::FitWeights`]).
 const MM2_PER_M2: f64 = 1e6;
@@ -75,7 +75,7 @@ impl FrameProblem<'_> {
         let mut damping = self.config.initial_damping;
         let mut iterations = 1;
         while iterations < max_iterations && current.equations.cost > 0.0 {
-            let Some(step) = current.equations.damped_step(damping) else {
+            let Some(step) = bounded_step(&current.equations, &params, damping) else {
                 damping *= 10.0;
                 iterations += 1;
                 continue;
@@ -88,11 +88,10 @@ impl FrameProblem<'_> {
             {
                 break;
             }
-            let step: [f64; PARAM_COUNT] = step.into();
             if step.iter().any(|s| !s.is_finite()) {
                 break;
             }
-            let candidate = params.stepped(&step);
+            let candidate = params.stepped(&step.into());
             let trial = self.evaluate(&candidate);
             iterations += 1;
             if trial.equations.cost < current.equations.cost {
@@ -243,6 +242,42 @@ impl FrameProblem<'_> {
     }
 }
 
+/// Within this of a limit (radians), an angle counts as sitting on it.
+const AT_LIMIT_RAD: f64 = 1e-12;
+
+/// The damped step with every angle held that sits on a limit the step would push it past.
+///
+/// Solving for all parameters and clamping afterwards stalls there: the other parameters' part
+/// of the step assumes the blocked angle moved, the clamped candidate is often worse than where
+/// the solver stands, and the damping climbs until the budget is spent. In generated clips
+/// (2026-12-22) a hand-frame with an angle on its limit ended at the evaluation budget in 145
+/// of 164 solves for a pass and in all 83 for a lift. Holding such angles makes the step the
+/// minimiser over the others; it is repeated while the re-solved step pushes a further angle
+/// out of its range.
+fn bounded_step(
+    equations: &NormalEquations,
+    params: &HandParams,
+    damping: f64,
+) -> Option<ParamVector> {
+    let mut held = [false; PARAM_COUNT];
+    loop {
+        let step = equations.damped_step_holding(damping, &held)?;
+        let mut holds_more = false;
+        for (k, (angle, dof)) in params.pose.angles().iter().zip(&DOFS).enumerate() {
+            let i = FIRST_ANGLE + k;
+            let pushed_out = (*angle <= dof.min_rad + AT_LIMIT_RAD && step[i] < 0.0)
+                || (*angle >= dof.max_rad - AT_LIMIT_RAD && step[i] > 0.0);
+            if pushed_out && !held[i] {
+                held[i] = true;
+                holds_more = true;
+            }
+        }
+        if !holds_more {
+            return Some(step);
+        }
+    }
+}
+
 /// Keypoints that move rigidly with the palm whatever the fingers do: the wrist, the thumb's
 /// CMC and the four knuckles.
 pub(crate) const PALM_KEYPOINTS: [usize; 6] = [0, 1, 5, 9, 13, 17];
@@ -316,5 +351,66 @@ mod tests {
         };
         let (a, b) = (cost(&turned), cost(&negated));
         assert!((a - b).abs() <= 1e-9 * a, "{a} against {b}");
+    }
+
+    #[test]
+    fn a_finger_pulled_past_its_limit_converges_on_the_limit_within_the_warm_budget() {
+        let model = HandModel::new(
+            Arc::new(HandTemplate::procedural()),
+            Side::Right,
+            HandShape::CANONICAL,
+        )
+        .unwrap();
+        let k = DOFS
+            .iter()
+            .position(|d| d.name == "index_pip_flexion")
+            .unwrap();
+        let with_angle = |angle: f64| {
+            let mut angles = [0.3; macs_core::hand::DOF_COUNT];
+            angles[k] = angle;
+            HandParams {
+                translation: DVec3::new(0.1, 1.1, -0.3),
+                rotation: DQuat::from_rotation_x(0.4),
+                pose: macs_core::hand::HandPose::clamped(angles),
+            }
+        };
+        // Keypoints extrapolated past the limit: the finger's tip and joint where 0.3 rad more
+        // flexion than the limit would put them, the rest of the hand where it is.
+        let limit = with_angle(DOFS[k].max_rad);
+        let short = with_angle(DOFS[k].max_rad - 0.3);
+        let (at, below) = (
+            model.pose(&limit).skeleton().keypoints(),
+            model.pose(&short).skeleton().keypoints(),
+        );
+        let targets: [DVec3; KEYPOINT_COUNT] = std::array::from_fn(|i| 2.0 * at[i] - below[i]);
+        // The warm start of a frame: on the limit, the hand 8 mm off.
+        let start = HandParams {
+            translation: limit.translation + DVec3::new(0.008, -0.004, 0.003),
+            ..limit
+        };
+        let config = FitConfig::default();
+        let problem = FrameProblem {
+            model: &model,
+            targets: &targets,
+            contacts: &[],
+            object: None,
+            previous: None,
+            config: &config,
+        };
+        let (best, reference) = problem.solve(start, 400);
+        let (params, fitted) = problem.solve(start, config.max_iterations);
+        assert_eq!(params.pose.angles()[k], DOFS[k].max_rad);
+        assert_eq!(best.pose.angles()[k], DOFS[k].max_rad);
+        assert!(
+            fitted.iterations < config.max_iterations,
+            "{} evaluations",
+            fitted.iterations
+        );
+        assert!(
+            fitted.cost <= 1.001 * reference.cost,
+            "{} against {}",
+            fitted.cost,
+            reference.cost
+        );
     }
 }

@@ -78,15 +78,30 @@ impl NormalEquations {
     /// (floored, so parameters no residual sees stay put) — Marquardt's scaling makes the damping
     /// indifferent to the mixed units of metres and radians. `None` when the system is singular.
     pub fn damped_step(&self, mu: f64) -> Option<ParamVector> {
+        self.damped_step_holding(mu, &[false; PARAM_COUNT])
+    }
+
+    /// [`Self::damped_step`] with the parameters marked in `held` kept where they are: their
+    /// rows and columns leave the system, and the others are solved for as if those could not
+    /// move (the minimiser of the damped model over the free parameters alone).
+    pub fn damped_step_holding(&self, mu: f64, held: &[bool; PARAM_COUNT]) -> Option<ParamVector> {
         let mut system = self.jtj;
+        let mut gradient = self.jtr;
         for i in 0..PARAM_COUNT {
             system[(i, i)] += mu * self.jtj[(i, i)].max(1e-9);
         }
-        system.cholesky().map(|c| -c.solve(&self.jtr))
+        for (i, _) in held.iter().enumerate().filter(|(_, held)| **held) {
+            system.row_mut(i).fill(0.0);
+            system.column_mut(i).fill(0.0);
+            system[(i, i)] = 1.0;
+            gradient[i] = 0.0;
+        }
+        system.cholesky().map(|c| -c.solve(&gradient))
     }
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
 
@@ -138,5 +153,26 @@ mod tests {
             .map(|(r, w)| w * r * r)
             .sum();
         assert!((equations.cost - cost).abs() < 1e-12);
+
+        // Holding parameter 7 solves the damped system of the others alone.
+        let mut held = [false; PARAM_COUNT];
+        held[7] = true;
+        let step = equations.damped_step_holding(0.1, &held).unwrap();
+        assert_eq!(step[7], 0.0);
+        let free: Vec<usize> = (0..PARAM_COUNT).filter(|&i| i != 7).collect();
+        let n = free.len();
+        let mut system = nalgebra::DMatrix::<f64>::zeros(n, n);
+        let mut gradient = nalgebra::DVector::<f64>::zeros(n);
+        for (a, &i) in free.iter().enumerate() {
+            gradient[a] = jtr[i];
+            for (b, &j) in free.iter().enumerate() {
+                system[(a, b)] = jtj[(i, j)];
+            }
+            system[(a, a)] += 0.1 * jtj[(i, i)].max(1e-9);
+        }
+        let expected = -system.lu().solve(&gradient).unwrap();
+        for (a, &i) in free.iter().enumerate() {
+            assert!((step[i] - expected[a]).abs() < 1e-9 * (1.0 + expected[a].abs()));
+        }
     }
 }
