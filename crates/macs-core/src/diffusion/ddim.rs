@@ -35,9 +35,9 @@ impl Default for DdimOptions {
 }
 
 /// The visited steps τ, ascending: `sampling_steps` indices spread evenly over `0..steps`,
-/// always including 0 (so the last update lands on x̂₀) and T − 1 (so the chain starts where
-/// x is closest to the pure noise it is initialised with). For T = 300 and 30 steps:
-/// 0, 10, 21, …, 289, 299.
+/// always including T − 1 (so the chain starts where x is closest to the pure noise it is
+/// initialised with) and, from two steps on, 0 (a single step jumps from T − 1 straight to
+/// x̂₀). For T = 300 and 30 steps: 0, 10, 21, …, 289, 299.
 ///
 /// # Errors
 ///
@@ -282,5 +282,83 @@ mod tests {
         ));
         let options: DdimOptions = serde_json::from_str(r#"{"eta":0.5}"#).unwrap();
         assert_eq!((options.sampling_steps, options.eta), (30, 0.5));
+    }
+
+    /// Under a Gaussian prior (x₀ ~ N(0, I), whose best noise guess is ε̂ = √(1 − ᾱ_t)·x_t),
+    /// deterministic DDIM multiplies x by √(ᾱ_prev·ᾱ_t) + √((1 − ᾱ_prev)(1 − ᾱ_t)) at each
+    /// visited step: strided jumps are checked against their own ᾱ pairs, which an oracle
+    /// predictor (right whatever x_t) cannot do.
+    #[test]
+    fn strided_ddim_under_a_gaussian_prior_scales_the_noise_by_each_jump() {
+        let device = Device::flex();
+        let shape = [2, 3, 8];
+        for schedule in [
+            NoiseSchedule::linear(300).unwrap(),
+            NoiseSchedule::cosine(300).unwrap(),
+        ] {
+            let mut prior =
+                |x_t: Tensor<3>, t: &[usize]| x_t * schedule.sqrt_one_minus_alphas_cumprod()[t[0]];
+            let options = DdimOptions::default();
+            let x = sample_ddim(&schedule, &mut prior, shape, &device, 4, &options).unwrap();
+            let alpha_bar = schedule.alphas_cumprod();
+            let taus = ddim_timesteps(300, 30).unwrap();
+            let mut expected = 1.0;
+            for k in (0..taus.len()).rev() {
+                let now = alpha_bar[taus[k]];
+                let prev = if k == 0 { 1.0 } else { alpha_bar[taus[k - 1]] };
+                expected *= (prev * now).sqrt() + ((1.0 - prev) * (1.0 - now)).sqrt();
+            }
+            let start = NoiseSource::new(4).gaussian(shape, &device);
+            for (got, noise) in values(x).into_iter().zip(values(start)) {
+                // f32 over 30 steps: a few parts in 10⁶ (a jump from the wrong ᾱ moves the
+                // product by 3 %).
+                let want = expected * f64::from(noise);
+                assert!(
+                    (f64::from(got) - want).abs() < 1e-5 * (1.0 + want.abs()),
+                    "{got} against {want}"
+                );
+            }
+        }
+    }
+
+    /// A clamped x̂₀ is what the chain continues from: the next x is built from it and from
+    /// the noise re-derived from it, and the result is the clamped x₀.
+    #[test]
+    fn clipping_clamps_x0_and_the_chain_goes_on_from_the_clamped_value() {
+        let device = Device::flex();
+        let shape = [1, 2, 6];
+        let schedule = NoiseSchedule::linear(100).unwrap();
+        let x0: Tensor<3> = NoiseSource::new(3).gaussian(shape, &device).mul_scalar(3.0);
+        let range = ClipRange::symmetric(1.0).unwrap();
+        let mut seen = Vec::new();
+        let mut oracle = |x_t: Tensor<3>, t: &[usize]| {
+            seen.push(x_t.clone());
+            schedule.noise_from_x0(x_t, t, x0.clone()).unwrap()
+        };
+        let options = DdimOptions {
+            sampling_steps: 2,
+            eta: 0.0,
+            clip_x0: Some(range),
+        };
+        let x = sample_ddim(&schedule, &mut oracle, shape, &device, 6, &options).unwrap();
+        let clamped = values(range.apply(x0.clone()));
+        assert!(
+            values(x0.clone()).iter().any(|v| v.abs() > 1.0),
+            "something to clamp"
+        );
+        for (got, want) in values(x).into_iter().zip(&clamped) {
+            assert!((got - want).abs() < 1e-5, "{got} against {want}");
+        }
+        // The second network call sees √ᾱ_0·clamp(x₀) + √(1 − ᾱ_0)·ε̂, with ε̂ re-derived from
+        // x_T and the clamped x̂₀.
+        let (now, prev) = (schedule.alphas_cumprod()[99], schedule.alphas_cumprod()[0]);
+        let start = values(NoiseSource::new(6).gaussian(shape, &device));
+        let second = values(seen[1].clone());
+        for ((got, x_t), c) in second.into_iter().zip(start).zip(&clamped) {
+            let (x_t, c) = (f64::from(x_t), f64::from(*c));
+            let eps = (x_t - now.sqrt() * c) / (1.0 - now).sqrt();
+            let want = prev.sqrt() * c + (1.0 - prev).sqrt() * eps;
+            assert!((f64::from(got) - want).abs() < 1e-4, "{got} against {want}");
+        }
     }
 }

@@ -191,7 +191,7 @@ mod tests {
             let t = [0, 1, 75, 149];
             let x_t = schedule.noise(x0.clone(), &t, eps.clone()).unwrap();
             let back = schedule.predict_x0(x_t.clone(), &t, eps.clone()).unwrap();
-            // The f32 rounding of x_t is amplified by 1/√ᾱ_t (≈ 7 600 at the cosine's last
+            // The f32 rounding of x_t is amplified by 1/√ᾱ_t (≈ 3 000 at the cosine's last
             // step, 2.1 at the linear one's), and in ε by 1/√(1 − ᾱ_t) (100 at t = 0).
             let x0_tolerance = 1e-6 / schedule.sqrt_alphas_cumprod()[149];
             let eps_tolerance = 1e-6 / schedule.sqrt_one_minus_alphas_cumprod()[0];

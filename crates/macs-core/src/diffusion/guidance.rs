@@ -84,10 +84,15 @@ where
     F: NoisePredictor<D>,
 {
     fn predict_noise(&mut self, x_t: Tensor<D>, t: &[usize]) -> Tensor<D> {
+        let expected = x_t.dims();
         let conditioned = self.conditioned.predict_noise(x_t.clone(), t);
         let free = self.free.predict_noise(x_t, t);
-        // A shape mismatch is passed on for the sampler to report: the sum would panic.
-        if conditioned.dims() != free.dims() {
+        // A shape mismatch is passed on for the sampler to report (the sum would panic): the
+        // wrong one of the two, or sampling would go on unguided without a word.
+        if conditioned.dims() != expected {
+            return conditioned;
+        }
+        if free.dims() != expected {
             return free;
         }
         free.clone() + (conditioned - free).mul_scalar(self.scale.weight())
@@ -157,5 +162,47 @@ mod tests {
         for (a, b) in values(plain).iter().zip(values(both)) {
             assert!((a - b).abs() < 1e-5);
         }
+    }
+
+    #[test]
+    fn a_predictor_of_the_wrong_shape_is_reported_whichever_of_the_two_it_is() {
+        let device = Device::flex();
+        let schedule = NoiseSchedule::linear(10).unwrap();
+        let right = |x_t: Tensor<3>, _: &[usize]| x_t.zeros_like();
+        let wrong = |x_t: Tensor<3>, _: &[usize]| x_t.slice([0..1, 0..1, 0..2]);
+        let options = DdpmOptions::default();
+        let guided = |conditioned_wrong: bool| {
+            let scale = GuidanceScale::new(2.0).unwrap();
+            let result = if conditioned_wrong {
+                sample_ddpm(
+                    &schedule,
+                    &mut Guided {
+                        conditioned: wrong,
+                        free: right,
+                        scale,
+                    },
+                    [1, 2, 4],
+                    &device,
+                    0,
+                    &options,
+                )
+            } else {
+                sample_ddpm(
+                    &schedule,
+                    &mut Guided {
+                        conditioned: right,
+                        free: wrong,
+                        scale,
+                    },
+                    [1, 2, 4],
+                    &device,
+                    0,
+                    &options,
+                )
+            };
+            matches!(result, Err(DiffusionError::ShapeMismatch { .. }))
+        };
+        assert!(guided(true), "a wrong conditioned prediction");
+        assert!(guided(false), "a wrong free prediction");
     }
 }

@@ -51,14 +51,6 @@ impl Sampler {
             }
         }
     }
-
-    /// Network evaluations per sample for a `steps`-step schedule.
-    pub fn evaluations(&self, steps: usize) -> usize {
-        match self {
-            Sampler::Ddpm(_) => steps,
-            Sampler::Ddim(options) => options.sampling_steps.min(steps),
-        }
-    }
 }
 
 /// How a report or a log names the sampler: the settings that change its samples, in the

@@ -79,7 +79,7 @@ impl NoiseSchedule {
     /// # Errors
     ///
     /// [`DiffusionError::NoSteps`] for no betas, [`DiffusionError::NonFinite`] for a NaN or
-    /// infinite β (or a ᾱ_t that underflows to 0, which would make x̂₀ infinite),
+    /// infinite β (or a ᾱ_t so small that 1/√ᾱ_t is no f32, which would make x̂₀ infinite),
     /// [`DiffusionError::BetaOutOfRange`] for a β outside (0, 1).
     pub fn from_betas(betas: Vec<f64>) -> Result<Self, DiffusionError> {
         if betas.is_empty() {
@@ -105,10 +105,13 @@ impl NoiseSchedule {
                 Some(*product)
             })
             .collect();
+        // The networks compute in f32: 1/√ᾱ (x̂₀ from ε̂) must be an f32 number too, which
+        // fails from ᾱ < 8.6e-78 on, long before ᾱ itself underflows f64.
+        let usable = |a: f64| a > 0.0 && a.is_finite() && ((1.0 / a.sqrt()) as f32).is_finite();
         if let Some((step, &value)) = alphas_cumprod
             .iter()
             .enumerate()
-            .find(|(_, a)| !(**a > 0.0 && a.is_finite()))
+            .find(|(_, a)| !usable(**a))
         {
             return Err(DiffusionError::NonFinite {
                 quantity: "alpha_bar",
@@ -326,6 +329,15 @@ mod tests {
             }
         ));
         assert!(error.to_string().contains("alpha_bar"));
+        // 80 steps of β = 0.9 leave ᾱ = 1e-80, a fine f64 whose 1/√ᾱ is no f32.
+        assert!(matches!(
+            NoiseSchedule::from_betas(vec![0.9; 80]),
+            Err(DiffusionError::NonFinite {
+                quantity: "alpha_bar",
+                step: 77..,
+                ..
+            })
+        ));
         // 1 − 1e-20 rounds to 1: the posterior would divide 0 by 0.
         assert!(matches!(
             NoiseSchedule::from_betas(vec![1e-20, 0.1]),

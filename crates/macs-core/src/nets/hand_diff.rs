@@ -1,5 +1,6 @@
 //! [`HandDiff`]: the hand-motion diffusion model of Sec. 3.2, from the 126 channels of noisy
-//! keypoints x_t (see [`HAND_CHANNELS`]) to their noise ε̂, conditioned on the object's
+//! keypoints x_t (see [`HAND_CHANNELS`]) to their noise ε̂ (or to the clean keypoints x̂₀, as
+//! the shipped network is trained: [`Prediction::Sample`]), conditioned on the object's
 //! trajectory (TrajDiff's 21 channels), the step, and the mass and action.
 //!
 //! Two networks behind one interface, chosen by [`HandArchitecture`], because the budget of
@@ -127,7 +128,10 @@ pub struct HandDiffConfig {
     /// trained and sampled with the mass feature zeroed.
     #[config(default = true)]
     pub mass_conditioned: bool,
-    /// Whether the network outputs ε̂ (the paper's) or x̂₀; see [`Prediction`].
+    /// Whether the network outputs ε̂ (the paper's) or x̂₀; see [`Prediction`]. The shipped
+    /// network, and `macs train` by default, predict x̂₀: with the cosine schedule an ε̂ model's
+    /// first reverse step divides by √ᾱ_T (about 1e-4), so DDPM passes an error of ε̂ on 30
+    /// times over and a 30-step DDIM jump hundreds of times.
     #[config(default = "Prediction::Noise")]
     pub prediction: Prediction,
     /// What the temporal network's convolutions see beyond the clip's ends (the 2D network
@@ -241,7 +245,8 @@ impl HandDiffConfig {
 }
 
 impl HandDiff {
-    /// ε̂ `[batch, 126, frames]` for the normalised noisy keypoints `x_t` `[batch, 126, frames]`
+    /// ε̂ (or x̂₀, per the config's `prediction`) `[batch, 126, frames]` for the normalised
+    /// noisy keypoints `x_t` `[batch, 126, frames]`
     /// at the 0-based steps `t` (one per item), along the normalised object trajectories
     /// `trajectory` `[batch, 21, frames]`, under the conditions `condition` `[batch, 7]`.
     pub fn forward(

@@ -30,7 +30,7 @@ pub struct TrajDiffConfig {
     /// Diffusion steps T (300 for TrajDiff in the paper, supplementary C).
     #[config(default = 300)]
     pub diffusion_steps: usize,
-    /// The variances β_t over those steps: cosine, which ends at √ᾱ_T ≈ 3e-4, so training
+    /// The variances β_t over those steps: cosine, which ends at √ᾱ_T ≈ 1.6e-4, so training
     /// reaches the pure noise that sampling starts from. TrajDiff v6 and before were trained
     /// with the linear 1e-4 … 0.02 of Ho et al., which over 300 steps leaves √ᾱ_T = 0.22 of
     /// the clean trajectory in x_T: they varied their trajectories less than ground truth
@@ -47,7 +47,10 @@ pub struct TrajDiffConfig {
     /// trained and sampled with the mass feature zeroed.
     #[config(default = true)]
     pub mass_conditioned: bool,
-    /// Whether the network outputs ε̂ (the paper's) or x̂₀; see [`Prediction`].
+    /// Whether the network outputs ε̂ (the paper's) or x̂₀; see [`Prediction`]. The shipped
+    /// network, and `macs train` by default, predict x̂₀: with the cosine schedule an ε̂ model's
+    /// first reverse step divides by √ᾱ_T (about 1e-4), so DDPM passes an error of ε̂ on 30
+    /// times over and a 30-step DDIM jump hundreds of times.
     #[config(default = "Prediction::Noise")]
     pub prediction: Prediction,
     /// What the convolutions see beyond the clip's ends.
