@@ -1,5 +1,5 @@
 // Runs the Khronos glTF validator on one .gltf/.glb file, prints its report, and exits non-zero
-// when the report has any error, so that CI and `tests/glb_validator.rs` can gate on it.
+// when the report has any error or warning, so that CI and `tests/glb.rs` can gate on it.
 //
 // Usage: node scripts/validate_gltf.mjs FILE.glb
 //
@@ -7,7 +7,9 @@
 // (`npm install --prefix DIR gltf-validator`) and name DIR in MACS_GLTF_VALIDATOR (the folder
 // that holds node_modules/). Without it, Node's own resolution from this script is tried.
 //
-// Exit status: 0 valid (warnings and infos allowed), 1 errors found, 2 could not validate.
+// Exit status: 0 valid (infos and hints allowed), 1 errors or warnings found, 2 could not
+// validate. Warnings fail too: a valid file with warnings (an unnormalised quaternion, an
+// accessor's wrong min/max) still plays wrongly in some engine.
 
 import { readFile } from "node:fs/promises";
 import { createRequire } from "node:module";
@@ -53,7 +55,7 @@ async function main() {
     `${file}: ${numErrors} errors, ${numWarnings} warnings, ${numInfos} infos, ${numHints} hints` +
       ` (glTF validator ${validator.version()})`,
   );
-  return numErrors > 0 ? 1 : 0;
+  return numErrors > 0 || numWarnings > 0 ? 1 : 0;
 }
 
 main().then(

@@ -9,6 +9,7 @@ mod glb;
 mod json;
 mod npz;
 mod record;
+mod rotation_track;
 
 pub use glb::{motion_to_glb, write_glb};
 pub use record::{

@@ -4,6 +4,7 @@ use macs_core::action::Action;
 use macs_core::hand::{DOF_COUNT, KEYPOINT_COUNT};
 use serde::{Deserialize, Serialize};
 
+use super::rotation_track::sign_continuous;
 use crate::{Motion, PipelineError};
 
 /// The value of the `format` field: what kind of file this is.
@@ -81,11 +82,9 @@ impl MotionRecord {
                 .iter()
                 .map(|f| f.params[side].translation.as_vec3().to_array())
                 .collect(),
-            wrist_rotation_xyzw: motion
-                .hands
-                .iter()
-                .map(|f| f.params[side].rotation.as_quat().to_array())
-                .collect(),
+            wrist_rotation_xyzw: xyzw(sign_continuous(
+                motion.hands.iter().map(|f| f.params[side].rotation),
+            )),
             joint_angles_rad: motion
                 .hands
                 .iter()
@@ -117,11 +116,9 @@ impl MotionRecord {
                 .iter()
                 .map(|p| p.translation.as_vec3().to_array())
                 .collect(),
-            object_rotation_xyzw: motion
-                .object_poses
-                .iter()
-                .map(|p| p.rotation.as_quat().to_array())
-                .collect(),
+            object_rotation_xyzw: xyzw(sign_continuous(
+                motion.object_poses.iter().map(|p| p.rotation),
+            )),
             left: hand(0),
             right: hand(1),
         }
@@ -134,8 +131,8 @@ impl MotionRecord {
 
     /// Whether this is a record of this version: its format name and version, a positive
     /// `fps` and `mass_kg`, `frames` rows in every per-frame array, one vertex count, 23 angles
-    /// a frame, only finite numbers, and rotations of unit length (within
-    /// [`QUATERNION_LENGTH_TOLERANCE`]). The writers check it as the readers do, so that a
+    /// a frame, only finite numbers, rotations of unit length (within
+    /// [`QUATERNION_LENGTH_TOLERANCE`]), and warnings of one non-empty line each. The writers check it as the readers do, so that a
     /// record edited or trimmed by hand fails with the array's name before any file is
     /// written, rather than as a panic or as a JSON file whose NaN became `null`.
     ///
@@ -153,6 +150,17 @@ impl MotionRecord {
             if !(value.is_finite() && value > 0.0) {
                 return Err(format_error(format!("{name} is {value}, not positive")));
             }
+        }
+        // The NPZ stores the warnings one per line: a line break inside one, or an empty one,
+        // would come back as other warnings.
+        if let Some(index) = self
+            .warnings
+            .iter()
+            .position(|w| w.is_empty() || w.contains(['\n', '\r']))
+        {
+            return Err(format_error(format!(
+                "warning {index} is empty or spans lines; each warning is one line of text"
+            )));
         }
         let columns = Columns {
             frames: self.frames,
@@ -240,6 +248,14 @@ fn check_unit_length(name: &str, rows: &[[f32; 4]]) -> Result<(), PipelineError>
     Ok(())
 }
 
+/// Rotations as stored: f32 `[x, y, z, w]`.
+fn xyzw(rotations: Vec<macs_core::glam::DQuat>) -> Vec<[f32; 4]> {
+    rotations
+        .into_iter()
+        .map(|q| q.as_quat().to_array())
+        .collect()
+}
+
 pub(super) fn format_error(error: impl std::fmt::Display) -> PipelineError {
     PipelineError::Format {
         reason: error.to_string(),
@@ -321,6 +337,29 @@ mod tests {
     }
 
     #[test]
+    fn stored_quaternions_keep_their_sign_from_frame_to_frame() {
+        // q and −q are one rotation; the fit and the trajectory may give either. The record
+        // picks each frame's sign nearest the last, so that a reader interpolating the arrays
+        // does not see a turn the long way round.
+        let mut motion = tiny_motion(4, 6);
+        motion.object_poses[2].rotation = -motion.object_poses[2].rotation;
+        motion.hands[1].params[0].rotation = -motion.hands[1].params[0].rotation;
+        let record = MotionRecord::of(&motion);
+        let dot = |a: &[f32; 4], b: &[f32; 4]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f32>();
+        for rows in [
+            &record.object_rotation_xyzw,
+            &record.left.wrist_rotation_xyzw,
+        ] {
+            for pair in rows.windows(2) {
+                assert!(dot(&pair[0], &pair[1]) > 0.0, "{pair:?}");
+            }
+        }
+        let stored =
+            macs_core::glam::DQuat::from_array(record.object_rotation_xyzw[2].map(f64::from));
+        assert!(stored.angle_between(motion.object_poses[2].rotation) < 1e-6);
+    }
+
+    #[test]
     fn json_and_npz_round_trip_and_refuse_other_formats() {
         let record = MotionRecord::of(&tiny_motion(3, 5));
         let json = record.to_json_bytes().unwrap();
@@ -391,6 +430,14 @@ mod tests {
         refused(
             &|r| r.left.wrist_rotation_xyzw[1] = [0.0; 4],
             "left.wrist_rotation_xyzw in frame 1 has length 0.0000",
+        );
+        refused(
+            &|r| r.warnings = vec!["two\nlines".into()],
+            "warning 0 is empty or spans lines",
+        );
+        refused(
+            &|r| r.warnings = vec!["fine".into(), String::new()],
+            "warning 1 is empty",
         );
         // Four decimals typed by hand (a length of 1.00008) are a rotation still.
         let mut typed = record.clone();

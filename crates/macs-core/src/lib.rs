@@ -19,6 +19,7 @@ pub mod nets;
 pub mod object;
 pub mod rotation;
 pub mod seed;
+pub mod shading;
 pub mod training;
 
 pub use burn;

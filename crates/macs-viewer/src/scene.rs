@@ -12,6 +12,7 @@ use macs::core::glam::{DVec3, Vec3};
 use macs::core::hand::KEYPOINT_COUNT;
 use macs::core::mesh::TriMesh;
 use macs::core::metrics::keypoint_parents;
+use macs::core::shading::ShadingMesh;
 use macs::fit::FrameDiagnostics;
 
 /// One vertex as the shaders read it: position and normal in world metres, linear RGBA.
@@ -125,10 +126,6 @@ pub struct ClipGeometry {
     /// See [`ClipGeometry::bounds`]; computed once, since every frame asks.
     bounds: (Vec3, f32),
 }
-
-/// Corners whose smooth normal differs from their face's by more than this are drawn with the
-/// face normal (a crease).
-const CREASE_COS: f64 = 0.9;
 
 /// The most object triangles the viewer draws. Un-indexed at 40 bytes a corner, a million fill
 /// 120 MB of vertices, which a buffer grown to the next power of two keeps inside the 256 MiB
@@ -318,25 +315,13 @@ fn polyline(lines: &mut Vec<Vertex>, points: &[Vec3], color: [f32; 4]) {
 }
 
 /// Un-indexes `mesh` with one normal per corner: the smooth vertex normal where the surface is
-/// smooth, the face normal across creases.
+/// smooth, the face normal across creases ([`ShadingMesh`]).
 fn render_mesh(mesh: &TriMesh) -> (Vec<Vec3>, Vec<Vec3>) {
-    let smooth = mesh.vertex_normals();
-    let mut positions = Vec::with_capacity(mesh.triangles().len() * 3);
-    let mut normals = Vec::with_capacity(positions.capacity());
-    for (t, triangle) in mesh.triangles().iter().enumerate() {
-        let face = mesh.face_normal(t);
-        for &v in triangle {
-            let vertex_normal = smooth[v as usize];
-            let normal = if vertex_normal.dot(face) >= CREASE_COS {
-                vertex_normal
-            } else {
-                face
-            };
-            positions.push(to_f32(mesh.positions()[v as usize]));
-            normals.push(to_f32(normal));
-        }
-    }
-    (positions, normals)
+    let shading = ShadingMesh::of(mesh);
+    let corners = shading.triangles.iter().flatten().map(|&v| v as usize);
+    corners
+        .map(|v| (to_f32(shading.positions[v]), to_f32(shading.normals[v])))
+        .unzip()
 }
 
 #[cfg(test)]

@@ -3,12 +3,14 @@
 
 use macs_core::glam::{DQuat, DVec3};
 use macs_core::hand::{DOFS, HandModel, JOINT_COUNT, Joint, PosedSkeleton};
+use macs_core::shading::ShadingMesh;
 use serde_json::{Value, json};
 
 use super::container::{Binary, Kind};
 use super::document::frame_times;
 use super::mesh::{hand_mesh, primitive};
 use crate::Motion;
+use crate::export::rotation_track::sign_continuous;
 
 /// The nodes are the left hand's joints in [`Joint`] order, the right hand's, both skinned
 /// mesh nodes and the object, so a joint's node follows from its hand and index.
@@ -53,7 +55,7 @@ impl Scene {
         let rest = &model.rig().rest_joints;
         for joint in Joint::ALL {
             let node = joint_node(hand, joint);
-            let rotations = continuous(skeletons.iter().map(|s| local_rotation(s, joint)));
+            let rotations = sign_continuous(skeletons.iter().map(|s| local_rotation(s, joint)));
             let translation = match joint.parent() {
                 None => skeletons[0].joint_positions()[0],
                 Some(parent) => rest[joint.index()] - rest[parent.index()],
@@ -106,16 +108,17 @@ impl Scene {
     /// The object's mesh, its node and its tracks.
     pub(super) fn add_object(&mut self, motion: &Motion) {
         let object = &motion.object;
-        let mesh = object.mesh();
+        // Split at creases, so that a box is shaded as a box and not as a blob.
+        let mesh = ShadingMesh::of(object.mesh());
         let primitive = primitive(
             &mut self.binary,
-            mesh.positions(),
-            &mesh.vertex_normals(),
-            mesh.triangles(),
+            &mesh.positions,
+            &mesh.normals,
+            &mesh.triangles,
         );
         self.meshes
             .push(json!({ "name": object.name(), "primitives": [primitive] }));
-        let rotations = continuous(motion.object_poses.iter().map(|p| p.rotation));
+        let rotations = sign_continuous(motion.object_poses.iter().map(|p| p.rotation));
         self.nodes[OBJECT_NODE] = json!({
             "name": "object",
             "mesh": self.meshes.len() - 1,
@@ -139,21 +142,6 @@ fn local_rotation(skeleton: &PosedSkeleton, joint: Joint) -> DQuat {
         Some(parent) => rotations[parent.index()].transpose() * own,
     };
     DQuat::from_mat3(&local).normalize()
-}
-
-/// Unit quaternions with each one's sign chosen nearest the previous, since glTF's linear
-/// interpolation of rotations does not flip signs itself and would otherwise spin the long way.
-fn continuous(rotations: impl Iterator<Item = DQuat>) -> Vec<DQuat> {
-    let mut out: Vec<DQuat> = Vec::new();
-    for q in rotations {
-        let q = q.normalize();
-        let q = match out.last() {
-            Some(previous) if previous.dot(q) < 0.0 => -q,
-            _ => q,
-        };
-        out.push(q);
-    }
-    out
 }
 
 fn vec3(v: DVec3) -> [f64; 3] {
