@@ -67,4 +67,8 @@ pub enum FitError {
         /// Frame index.
         frame: usize,
     },
+    /// Contact probabilities were given without an object to touch: L_touch would be dropped
+    /// without a word, and the diagnostics' contact distance would read 0 as if none were asked.
+    #[error("contact probabilities were given, but no object for the hands to touch")]
+    ContactsWithoutObject,
 }

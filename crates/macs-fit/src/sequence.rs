@@ -44,8 +44,8 @@ pub struct FittedFrame {
 ///
 /// # Errors
 ///
-/// [`FitError`] for a `config` that [`FitConfig::check`] refuses, or targets that are empty,
-/// not finite or of other lengths than the keypoints.
+/// [`FitError`] for a `config` that [`FitConfig::check`] refuses, targets that are empty,
+/// not finite or of other lengths than the keypoints, or contacts without an object.
 pub fn fit_sequence(
     hands: &[HandModel; 2],
     object: Option<&Object>,
@@ -329,6 +329,9 @@ fn validate(
     check_keypoints(&targets.keypoints)?;
     let frames = targets.keypoints.len();
     if !targets.contact_probabilities.is_empty() {
+        if object.is_none() {
+            return Err(FitError::ContactsWithoutObject);
+        }
         if targets.contact_probabilities.len() != frames {
             return Err(FitError::FrameCountMismatch {
                 what: "contact probabilities",

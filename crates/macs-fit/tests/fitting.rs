@@ -525,6 +525,17 @@ fn bad_inputs_are_errors_and_the_solver_never_emits_nan() {
         fit_sequence(&hands, Some(&ball), &targets, &config),
         Err(FitError::VertexCountMismatch { .. })
     ));
+    // Contacts with nothing to touch: L_touch used to be dropped without a word.
+    let vertices = hands[0].vertex_count();
+    let targets = SequenceTargets {
+        keypoints: vec![good],
+        contact_probabilities: vec![[vec![0.9; vertices], vec![0.0; vertices]]],
+        object_poses: Vec::new(),
+    };
+    assert!(matches!(
+        fit_sequence(&hands, None, &targets, &config),
+        Err(FitError::ContactsWithoutObject)
+    ));
     // A NaN weight made the cost NaN and returned the hands unfitted, without an error.
     let mut nan_weight = config;
     nan_weight.weights.touch = f64::NAN;

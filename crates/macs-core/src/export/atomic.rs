@@ -44,7 +44,10 @@ static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
 ///
 /// The data goes to a hidden temporary file in the same directory (so the final rename stays on
 /// one file system and is atomic), is synced, and is renamed over `path`. On any error the
-/// temporary file is removed. With `overwrite == false` an existing `path` is an error.
+/// temporary file is removed. With `overwrite == false` an existing `path` is an error, and
+/// the file is put in place by a hard link, which the system refuses when `path` exists: a
+/// file that appears between the check and the write (another shard of a batch writing the
+/// same name) is not replaced either.
 pub fn write_atomic(path: &Path, bytes: &[u8], overwrite: bool) -> Result<(), WriteError> {
     check_names_a_file(path)?;
     if !overwrite && path.exists() {
@@ -57,17 +60,38 @@ pub fn write_atomic(path: &Path, bytes: &[u8], overwrite: bool) -> Result<(), Wr
         let mut file = fs::File::create(&temp)?;
         file.write_all(bytes)?;
         file.sync_all()?;
-        fs::rename(&temp, path)
+        if overwrite {
+            fs::rename(&temp, path)
+        } else {
+            put_in_place_unless_taken(&temp, path)
+        }
     })();
-    if let Err(source) = result {
-        // Best effort: the temporary file may not even exist.
-        let _ = fs::remove_file(&temp);
-        return Err(WriteError::Io {
-            path: path.to_path_buf(),
-            source,
-        });
+    match result {
+        Ok(()) => Ok(()),
+        Err(source) => {
+            // Best effort: the temporary file may not even exist.
+            let _ = fs::remove_file(&temp);
+            Err(match source.kind() {
+                std::io::ErrorKind::AlreadyExists => WriteError::AlreadyExists {
+                    path: path.to_path_buf(),
+                },
+                _ => WriteError::Io {
+                    path: path.to_path_buf(),
+                    source,
+                },
+            })
+        }
     }
-    Ok(())
+}
+
+/// Moves `temp` to `path` unless `path` exists, atomically where the file system has hard
+/// links; elsewhere (FAT, some network shares) a rename after the caller's check.
+fn put_in_place_unless_taken(temp: &Path, path: &Path) -> std::io::Result<()> {
+    match fs::hard_link(temp, path) {
+        Ok(()) => fs::remove_file(temp),
+        Err(error) if error.kind() == std::io::ErrorKind::AlreadyExists => Err(error),
+        Err(_) => fs::rename(temp, path),
+    }
 }
 
 /// Checks that [`write_atomic`] could create `path`, by creating and removing the temporary
@@ -142,6 +166,23 @@ mod tests {
         assert_eq!(fs::read(&path).unwrap(), b"two");
         // No temporary file is left behind.
         assert_eq!(fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+
+    #[test]
+    fn a_file_that_appears_after_the_check_is_not_replaced() {
+        // What happens when another writer creates the target between write_atomic's check
+        // and its final step: the link is refused and the other writer's file stays.
+        let dir = tempfile::tempdir().unwrap();
+        let (temp, path) = (dir.path().join(".out.tmp"), dir.path().join("out.txt"));
+        fs::write(&temp, b"mine").unwrap();
+        fs::write(&path, b"theirs").unwrap();
+        let error = put_in_place_unless_taken(&temp, &path).unwrap_err();
+        assert_eq!(error.kind(), std::io::ErrorKind::AlreadyExists);
+        assert_eq!(fs::read(&path).unwrap(), b"theirs");
+        fs::remove_file(&path).unwrap();
+        put_in_place_unless_taken(&temp, &path).unwrap();
+        assert_eq!(fs::read(&path).unwrap(), b"mine");
+        assert!(!temp.exists());
     }
 
     #[test]
