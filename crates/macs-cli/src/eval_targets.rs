@@ -311,16 +311,22 @@ fn mass_response(rows: &[SweepRow], targets: &mut Vec<Target>) {
             peak(lightest),
             peak(heaviest),
             if listed.is_empty() {
-                "no rise".to_owned()
+                format!("no rise above {:.0} %", 100.0 * eval_sweep::RISE_TOLERANCE)
             } else {
-                format!("rises at {}", listed.join(", "))
+                format!(
+                    "rises above {:.0} % at {}",
+                    100.0 * eval_sweep::RISE_TOLERANCE,
+                    listed.join(", ")
+                )
             }
         );
         push(
             targets,
             &format!(
-                "peak {name} falls with mass over {}–{} kg (mass sweep)",
-                lightest.mass_kg, heaviest.mass_kg
+                "peak {name} falls with mass over {}–{} kg, within {:.0} % (mass sweep)",
+                lightest.mass_kg,
+                heaviest.mass_kg,
+                100.0 * eval_sweep::RISE_TOLERANCE
             ),
             measured,
             // A NaN peak compares false both ways and would read as "no rise".
@@ -374,6 +380,8 @@ pub fn markdown(targets: &[Target]) -> String {
 #[allow(clippy::unwrap_used)]
 mod tests {
     use macs::core::metrics::Plausibility;
+
+    use crate::eval_hand_terms::HandTermsRow;
 
     use super::*;
 
@@ -493,19 +501,192 @@ mod tests {
             verdicts(&targets),
             [
                 (
-                    "peak speed falls with mass over 0.05–10 kg (mass sweep)",
+                    "peak speed falls with mass over 0.05–10 kg, within 3 % (mass sweep)",
                     true
                 ),
                 (
-                    "peak acceleration falls with mass over 0.05–10 kg (mass sweep)",
+                    "peak acceleration falls with mass over 0.05–10 kg, within 3 % (mass sweep)",
                     false
                 ),
             ]
         );
+        assert_eq!(targets[0].measured, "1.40 → 0.30 m/s; no rise above 3 %");
         assert_eq!(
             targets[1].measured,
-            "14.00 → 2.00 m/s²; rises at 0.05 → 1 kg"
+            "14.00 → 2.00 m/s²; rises above 3 % at 0.05 → 1 kg"
         );
+    }
+
+    /// A Table 1 row whose hand and trajectory (diversity, multimodality) are as given.
+    fn variety_row(
+        source: &'static str,
+        hands: Option<(f64, f64)>,
+        trajectory: (f64, f64),
+    ) -> VarietyRow {
+        let variety = |(diversity, multimodality): (f64, f64)| {
+            serde_json::from_value::<macs::core::metrics::Variety>(serde_json::json!({
+                "diversity": { "mean": diversity, "confidence_95": 0.1 },
+                "multimodality": { "mean": multimodality, "confidence_95": 0.1 },
+            }))
+            .unwrap()
+        };
+        VarietyRow {
+            source: source.into(),
+            motions: 100,
+            hands: hands.map(variety),
+            trajectory: variety(trajectory),
+            hand_action_accuracy_percent: None,
+            trajectory_action_accuracy_percent: 50.0,
+            bone_mean_deviation_mm: None,
+            hand_acc_dist_m_s2: None,
+            throw_opening_cm: None,
+        }
+    }
+
+    #[test]
+    fn table_1_asks_within_ten_percent_of_gt_and_above_each_baseline() {
+        let report = |baselines: Vec<VarietyRow>| VarietyReport {
+            rows: [
+                vec![
+                    variety_row("GT", Some((10.0, 8.0)), (10.0, 8.0)),
+                    // Hands: 95 % and 112 % of GT; trajectories 105 % and 90 %.
+                    variety_row("Ours", Some((9.5, 8.96)), (10.5, 7.2)),
+                ],
+                baselines,
+            ]
+            .concat(),
+            options: Default::default(),
+        };
+        let both = report(vec![
+            variety_row("VAE", Some((9.0, 7.0)), (9.0, 7.5)),
+            variety_row("VAE-GAN", Some((9.6, 7.0)), (11.0, 6.0)),
+        ]);
+        let targets = check(Tables {
+            variety: Some(&both),
+            ..Tables::default()
+        });
+        assert_eq!(
+            verdicts(&targets),
+            [
+                ("hand diversity within 10 % of GT (Table 1)", true),
+                // 95 % is below the VAE-GAN's 96 %.
+                ("hand diversity above both baselines (Table 1)", false),
+                // 112 % is more than 10 % away.
+                ("hand multimodality within 10 % of GT (Table 1)", false),
+                ("hand multimodality above both baselines (Table 1)", true),
+                ("trajectory diversity within 10 % of GT (Table 1)", true),
+                ("trajectory diversity above both baselines (Table 1)", false),
+                // Exactly 10 % away is within.
+                ("trajectory multimodality within 10 % of GT (Table 1)", true),
+                // 90 % is below the VAE's 94 %.
+                (
+                    "trajectory multimodality above both baselines (Table 1)",
+                    false
+                ),
+            ]
+        );
+        assert_eq!(targets[1].measured, "ours 95 %, VAE 90 %, VAE-GAN 96 %");
+        // A baseline whose hand half is missing cannot let "above both" pass on the other.
+        let one = report(vec![
+            variety_row("VAE", Some((1.0, 1.0)), (1.0, 1.0)),
+            variety_row("VAE-GAN", None, (1.0, 1.0)),
+        ]);
+        let targets = check(Tables {
+            variety: Some(&one),
+            ..Tables::default()
+        });
+        assert!(!targets[1].met);
+        assert_eq!(
+            targets[1].measured,
+            "ours 95 %, VAE 10 %, VAE-GAN not measured"
+        );
+        assert!(targets[5].met, "the trajectories are measured for both");
+        // Without an Ours row every target of the table is missed.
+        let alone = VarietyReport {
+            rows: vec![variety_row("GT", Some((10.0, 8.0)), (10.0, 8.0))],
+            options: Default::default(),
+        };
+        let targets = check(Tables {
+            variety: Some(&alone),
+            ..Tables::default()
+        });
+        assert_eq!(verdicts(&targets), [("Table 1's targets", false)]);
+    }
+
+    #[test]
+    fn table_3_table_5_and_the_probe_go_the_papers_way_or_are_missed() {
+        let row = |variant: &'static str, pooled_m_s2| HandTermsRow {
+            variant: variant.into(),
+            per_mass_m_s2: vec![pooled_m_s2],
+            pooled_m_s2,
+        };
+        let terms = HandTerms {
+            masses: vec![2.0],
+            rows: vec![
+                row("Ours", 0.4),
+                row("Ours w/o L_vel", 0.5),
+                row("Ours w/o L_acc", 0.3),
+            ],
+        };
+        let timing = [
+            TimingRow {
+                mass_kg: Some(0.175),
+                clips: 10,
+                ratio_net_m_s2: 0.3,
+                interpolation_m_s2: 0.5,
+            },
+            TimingRow {
+                mass_kg: Some(4.9),
+                clips: 10,
+                ratio_net_m_s2: 0.6,
+                interpolation_m_s2: 0.5,
+            },
+        ];
+        let probe = |ours_percent| MassProbe {
+            pairs: 102,
+            ours_percent,
+            per_action_percent: Vec::new(),
+            truth_percent: None,
+            truth_pairs: 0,
+        };
+        let (passed, failed) = (probe(92.8), probe(92.7));
+        let targets = check(Tables {
+            hand_terms: Some(&terms),
+            timing: Some(&timing),
+            probe: Some(&passed),
+            ..Tables::default()
+        });
+        assert_eq!(
+            verdicts(&targets),
+            [
+                ("mass probe ≥ 92.8 % (the user study)", true),
+                (
+                    "without L_vel, acc. dist rises (Table 3, paper: 7.35 → 26.4)",
+                    true
+                ),
+                (
+                    "without L_acc, acc. dist rises (Table 3, paper: 7.35 → 11.2)",
+                    false
+                ),
+                (
+                    "RatioNet below uniform timing at every mass (Table 5)",
+                    false
+                ),
+            ]
+        );
+        assert_eq!(targets[3].measured, "below in 1 of 2 rows");
+        let targets = check(Tables {
+            probe: Some(&failed),
+            hand_terms: Some(&HandTerms {
+                masses: vec![2.0],
+                rows: vec![row("Ours", 0.4)],
+            }),
+            ..Tables::default()
+        });
+        assert!(!targets[0].met);
+        // Ablations that were not trained are listed, missed.
+        assert_eq!(targets[1].measured, "the Ours w/o L_vel row not measured");
+        assert!(!targets[1].met && !targets[2].met);
     }
 
     #[test]
