@@ -272,7 +272,8 @@ pub struct TrainArgs {
     pub hand_arch: HandArchArg,
     /// What the diffusion models (traj, hand) output: the clean sample (the default: 3–8×
     /// less acceleration error for the same training, BENCHMARKS.md) or the noise (the
-    /// paper's Eq. 6).
+    /// paper's Eq. 6; with the linear schedule only, since the cosine one's last step makes
+    /// the losses on x̂₀ blow up).
     #[arg(long, value_enum, default_value_t = PredictArg::Sample)]
     pub predict: PredictArg,
     /// What the temporal convolutions of traj and hand see beyond a clip's ends: the edge

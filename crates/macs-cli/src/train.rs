@@ -187,6 +187,21 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
     if args.traj_beta_end.is_some() && !networks.contains(&Network::Traj) {
         bail!("--traj-beta-end applies to traj only");
     }
+    // An ε̂ model's x̂₀ = (x_t − √(1 − ᾱ)·ε̂)/√ᾱ divides by √ᾱ_T ≈ 1e-4 at the cosine
+    // schedule's last step: the losses on x̂₀ (L_rec, L_vel, L_acc, the geometric terms) would
+    // weigh that one step's ε̂ error some 10⁴ times more than the rest and drive the run.
+    let cosine_with =
+        |network, schedule| networks.contains(&network) && schedule == ScheduleArg::Cosine;
+    if args.predict == PredictArg::Noise
+        && (cosine_with(Network::Traj, args.traj_schedule)
+            || cosine_with(Network::Hand, args.hand_schedule))
+    {
+        bail!(
+            "--predict noise with the cosine schedule: its losses on x̂₀ divide by √ᾱ_T ≈ 1e-4 at \
+             the last step and blow up there; predict the sample (the default), or give the \
+             paper's linear schedule (--traj-schedule linear, --hand-schedule linear)"
+        );
+    }
     let device = match args.device {
         DeviceArg::Flex => Device::flex(),
         #[cfg(feature = "ndarray")]

@@ -204,6 +204,28 @@ fn trains_resumes_and_refuses_what_it_cannot_continue() {
         ],
     );
     assert!(!ok && stderr.contains("applies to traj only"), "{stderr}");
+    // The paper's ε objective with the cosine schedule (the default) is refused before any
+    // work; with the paper's linear schedule it trains.
+    for network in ["traj", "hand"] {
+        let (ok, _, stderr) = macs(
+            dir.path(),
+            &[
+                "train",
+                network,
+                "--data",
+                "data",
+                "--out",
+                "runs_eps",
+                "--predict",
+                "noise",
+            ],
+        );
+        assert!(
+            !ok && stderr.contains("--predict noise with the cosine schedule"),
+            "{stderr}"
+        );
+    }
+    assert!(!dir.path().join("runs_eps").exists());
 
     let (ok, _, stderr) = macs(
         dir.path(),
