@@ -165,6 +165,10 @@ impl Trainable for HandTraining {
         &self.config
     }
 
+    fn loss_weights_json(&self) -> Option<String> {
+        serde_json::to_string(&self.weights).ok()
+    }
+
     fn init(&self, device: &Device) -> HandDiff {
         self.config.init(device)
     }

@@ -139,6 +139,10 @@ impl Trainable for TrajTraining {
         &self.config
     }
 
+    fn loss_weights_json(&self) -> Option<String> {
+        serde_json::to_string(&self.weights).ok()
+    }
+
     fn init(&self, device: &Device) -> TrajDiff {
         self.config.init(device)
     }

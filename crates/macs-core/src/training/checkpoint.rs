@@ -39,6 +39,13 @@ pub struct Checkpoint {
     /// [`Trainable::examples`]: crate::nets::Trainable::examples
     #[serde(default)]
     pub examples: Option<usize>,
+    /// The loss weights it was made with, where the config does not hold them
+    /// ([`Trainable::loss_weights_json`]). `None` for the other networks, and in checkpoints
+    /// written before it was recorded (not compared then).
+    ///
+    /// [`Trainable::loss_weights_json`]: crate::nets::Trainable::loss_weights_json
+    #[serde(default)]
+    pub loss_weights_json: Option<String>,
 }
 
 /// The model and optimiser bytes of a checkpoint.
@@ -63,6 +70,7 @@ impl Checkpoint {
         config_json: String,
         settings: RunSettings,
         examples: usize,
+        loss_weights_json: Option<String>,
     ) -> Self {
         Self {
             format_version: FORMAT_VERSION,
@@ -71,6 +79,7 @@ impl Checkpoint {
             config_json,
             settings,
             examples: Some(examples),
+            loss_weights_json,
         }
     }
 

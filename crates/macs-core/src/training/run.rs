@@ -59,6 +59,10 @@ pub struct RunSummary {
     pub settings: RunSettings,
     /// The losses of the last step, labelled.
     pub last_losses: Vec<(String, f64)>,
+    /// The loss weights, for a network whose config does not hold them
+    /// ([`Trainable::loss_weights_json`]); left out of `run.json` for the others.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub loss_weights: Option<serde_json::Value>,
 }
 
 /// Trains `task` with `settings` into `out_dir` on `device` (an autodiff device), calling
@@ -126,6 +130,11 @@ pub fn train<T: Trainable>(
                 if checkpoint.examples.is_some_and(|n| n != task.examples()) {
                     return Err(mismatch("dataset (another number of examples)"));
                 }
+                if checkpoint.loss_weights_json.is_some()
+                    && checkpoint.loss_weights_json != task.loss_weights_json()
+                {
+                    return Err(mismatch("loss weights"));
+                }
                 let (model, optimizer, average) = restore(task, state, settings, device)?;
                 let mut log = LossLog::read(&log_path)?;
                 log.truncate(checkpoint.step);
@@ -181,6 +190,7 @@ pub fn train<T: Trainable>(
             config_json.clone(),
             settings.clone(),
             task.examples(),
+            task.loss_weights_json(),
         );
         checkpoint.save(&checkpoint_dir, &state)
     };
@@ -262,6 +272,9 @@ pub fn train<T: Trainable>(
         seconds,
         settings: settings.clone(),
         last_losses,
+        loss_weights: task
+            .loss_weights_json()
+            .and_then(|json| serde_json::from_str(&json).ok()),
     };
     let json = serde_json::to_vec_pretty(&summary).map_err(|error| TrainError::Corrupt {
         path: summary_path.clone(),
@@ -342,11 +355,15 @@ mod tests {
     use crate::nets::{TrajDataStats, TrajDiffConfig, TrajLossWeights, TrajTraining};
 
     fn task(seed: u64) -> TrajTraining {
+        task_weighted(seed, TrajLossWeights::new())
+    }
+
+    fn task_weighted(seed: u64, weights: TrajLossWeights) -> TrajTraining {
         let config = TrajDiffConfig::new(TrajDataStats::IDENTITY)
             .with_base_channels(8)
             .with_diffusion_steps(20)
             .with_seed(seed);
-        TrajTraining::new(config, TrajLossWeights::new(), tiny_clips(5, 12)).unwrap()
+        TrajTraining::new(config, weights, tiny_clips(5, 12)).unwrap()
     }
 
     fn settings() -> RunSettings {
@@ -437,6 +454,30 @@ mod tests {
                 ..
             })
         ));
+        // Other loss weights (the Table 3 ablation without L_vel) are another objective: the
+        // config does not hold them, the checkpoint does, and run.json says which.
+        let without_vel = TrajLossWeights {
+            vel: 0.0,
+            ..TrajLossWeights::new()
+        };
+        let refused = train(
+            &task_weighted(0, without_vel),
+            &settings(),
+            &straight,
+            false,
+            &device,
+            &mut |_| {},
+        );
+        assert!(matches!(
+            refused,
+            Err(TrainError::Mismatch {
+                what: "loss weights",
+                ..
+            })
+        ));
+        let summary = fs::read_to_string(straight.join("run.json")).unwrap();
+        let summary: serde_json::Value = serde_json::from_str(&summary).unwrap();
+        assert_eq!(summary["loss_weights"]["vel"], 5.0);
         // A checkpoint of another number of examples (as another dataset would give a
         // network whose config holds no data statistics) is refused; one written before the
         // count was recorded still resumes.
