@@ -37,6 +37,7 @@ pub(crate) fn tiny_motion(frames: usize, vertices: usize) -> Motion {
         max_penetration_mm: 0.5 * f as f64,
         contact_distance_mm: 0.0,
         iterations: 3,
+        converged: true,
         cost: 1.0,
     };
     Motion {

@@ -37,6 +37,7 @@ fn build_motion(hands: &[HandModel; 2], frames: usize) -> Motion {
                 max_penetration_mm: 0.0,
                 contact_distance_mm: 0.0,
                 iterations: 0,
+                converged: true,
                 cost: 0.0,
             }; 2],
         }

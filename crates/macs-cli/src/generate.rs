@@ -22,6 +22,8 @@ struct ClipSummary {
     frames: usize,
     mean_keypoint_error_mm: f64,
     max_penetration_mm: f64,
+    /// Hand-frames whose fit stopped at its evaluation budget rather than converged.
+    unconverged_hand_frames: usize,
     warnings: Vec<String>,
     seconds: StageTimings,
 }
@@ -222,6 +224,7 @@ fn summary(motion: &Motion, path: &Path) -> ClipSummary {
             .iter()
             .map(|d| d.max_penetration_mm)
             .fold(0.0, f64::max),
+        unconverged_hand_frames: diagnostics.iter().filter(|d| !d.converged).count(),
         warnings: motion.warnings.clone(),
         seconds: motion.timings,
     }

@@ -22,8 +22,15 @@ pub struct FrameDiagnostics {
     /// Mean distance of the requested contact vertices to the surface, in mm (0 when none were
     /// requested).
     pub contact_distance_mm: f64,
-    /// Cost evaluations spent (accepted and rejected steps).
+    /// Solver iterations spent: cost evaluations of accepted and rejected steps, and damping
+    /// raises after a singular system; a restart's and the push-out rounds' included.
     pub iterations: usize,
+    /// Whether the solve stopped because a step gained next to nothing (or nothing was left
+    /// to gain), rather than at its evaluation budget or with its damping given up. The
+    /// pipeline's warm budget is small (12), so a fast frame can end unconverged; its keypoint
+    /// error says how far off it stayed.
+    #[serde(default)]
+    pub converged: bool,
     /// Final value of the cost of Eq. 15 (distances in mm).
     pub cost: f64,
 }
@@ -74,7 +81,8 @@ impl FrameProblem<'_> {
         let mut current = self.evaluate(&params);
         let mut damping = self.config.initial_damping;
         let mut iterations = 1;
-        while iterations < max_iterations && current.equations.cost > 0.0 {
+        let mut converged = current.equations.cost <= 0.0;
+        while iterations < max_iterations && !converged {
             let Some(step) = bounded_step(&current.equations, &params, damping) else {
                 damping *= 10.0;
                 iterations += 1;
@@ -86,6 +94,7 @@ impl FrameProblem<'_> {
             if current.equations.predicted_decrease(&step)
                 < self.config.relative_tolerance * current.equations.cost
             {
+                converged = true;
                 break;
             }
             if step.iter().any(|s| !s.is_finite()) {
@@ -100,7 +109,8 @@ impl FrameProblem<'_> {
                 params = candidate;
                 current = trial;
                 damping = (damping / 3.0).max(1e-9);
-                if decrease < self.config.relative_tolerance {
+                if decrease < self.config.relative_tolerance || current.equations.cost <= 0.0 {
+                    converged = true;
                     break;
                 }
             } else {
@@ -115,12 +125,14 @@ impl FrameProblem<'_> {
             max_penetration_mm: current.max_penetration_mm,
             contact_distance_mm: current.contact_distance_mm,
             iterations,
+            converged,
             cost: current.equations.cost,
         };
         (params, diagnostics)
     }
 
-    /// The diagnostics of `params` as they are, no step taken (one cost evaluation).
+    /// The diagnostics of `params` as they are, no step taken (one cost evaluation, so
+    /// `iterations` is 1 and `converged` says only whether the cost is 0).
     pub fn measure(&self, params: &HandParams) -> FrameDiagnostics {
         self.solve(*params, 1).1
     }
@@ -406,6 +418,10 @@ mod tests {
             "{} evaluations",
             fitted.iterations
         );
+        assert!(fitted.converged && reference.converged);
+        // Two evaluations are not enough from 8 mm off: the solve says it stopped short.
+        let (_, cut_short) = problem.solve(start, 2);
+        assert!(!cut_short.converged && cut_short.iterations == 2);
         assert!(
             fitted.cost <= 1.001 * reference.cost,
             "{} against {}",

@@ -125,8 +125,10 @@ pub fn smooth_fitted(
                 previous: index.checked_sub(1).map(|i| &smoothed[i]),
                 config,
             };
+            let fitted = frame.diagnostics[hand];
             frame.diagnostics[hand] = FrameDiagnostics {
-                iterations: frame.diagnostics[hand].iterations,
+                iterations: fitted.iterations,
+                converged: fitted.converged,
                 ..problem.measure(params)
             };
             frame.params[hand] = *params;
@@ -179,11 +181,20 @@ fn fit_hand(
                 let warm = problem.solve(start, config.max_iterations);
                 if warm.1.keypoint_error_mm > RESTART_ERROR_MM {
                     let retry = fresh();
-                    if retry.1.cost < warm.1.cost {
+                    // Both solves were paid for, whichever is kept.
+                    let spent = warm.1.iterations + retry.1.iterations;
+                    let (params, diagnostics) = if retry.1.cost < warm.1.cost {
                         retry
                     } else {
                         warm
-                    }
+                    };
+                    (
+                        params,
+                        FrameDiagnostics {
+                            iterations: spent,
+                            ..diagnostics
+                        },
+                    )
                 } else {
                     warm
                 }

@@ -61,6 +61,7 @@ fn build_motion(frames: usize) -> Motion {
                     max_penetration_mm: 0.0,
                     contact_distance_mm: 0.0,
                     iterations: 3,
+                    converged: true,
                     cost: 0.5,
                 }; 2],
             }
