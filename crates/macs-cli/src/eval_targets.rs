@@ -379,7 +379,7 @@ pub fn markdown(targets: &[Target]) -> String {
 #[cfg(test)]
 #[allow(clippy::unwrap_used)]
 mod tests {
-    use macs::core::metrics::Plausibility;
+    use macs::core::metrics::{Plausibility, Spread, Variety};
 
     use crate::eval_hand_terms::HandTermsRow;
 
@@ -524,23 +524,17 @@ mod tests {
         trajectory: (f64, f64),
     ) -> VarietyRow {
         let variety = |(diversity, multimodality): (f64, f64)| {
-            serde_json::from_value::<macs::core::metrics::Variety>(serde_json::json!({
-                "diversity": { "mean": diversity, "confidence_95": 0.1 },
-                "multimodality": { "mean": multimodality, "confidence_95": 0.1 },
-            }))
-            .unwrap()
+            let spread = |mean| Spread {
+                mean,
+                confidence_95: 0.1,
+            };
+            Variety {
+                diversity: spread(diversity),
+                multimodality: spread(multimodality),
+                multimodality_by_action: Vec::new(),
+            }
         };
-        VarietyRow {
-            source: source.into(),
-            motions: 100,
-            hands: hands.map(variety),
-            trajectory: variety(trajectory),
-            hand_action_accuracy_percent: None,
-            trajectory_action_accuracy_percent: 50.0,
-            bone_mean_deviation_mm: None,
-            hand_acc_dist_m_s2: None,
-            throw_opening_cm: None,
-        }
+        VarietyRow::of_varieties(source, hands.map(variety), variety(trajectory))
     }
 
     #[test]

@@ -70,6 +70,28 @@ pub struct VarietyReport {
     pub options: DiversityOptions,
 }
 
+#[cfg(test)]
+impl VarietyRow {
+    /// A row of these varieties and nothing else measured, for the tests of what reads them.
+    pub(crate) fn of_varieties(
+        source: &'static str,
+        hands: Option<Variety>,
+        trajectory: Variety,
+    ) -> Self {
+        Self {
+            source: source.into(),
+            motions: 10,
+            hands,
+            trajectory,
+            hand_action_accuracy_percent: None,
+            trajectory_action_accuracy_percent: 50.0,
+            bone_mean_deviation_mm: None,
+            hand_acc_dist_m_s2: None,
+            throw_opening_cm: None,
+        }
+    }
+}
+
 /// A generated set of motions: requests, object tracks and world keypoints (`None` from a
 /// baseline without its hand half).
 pub struct Generated {
@@ -759,36 +781,18 @@ mod tests {
         }
     }
 
-    fn variety_row(
-        source: &'static str,
-        hands: Option<Variety>,
-        trajectory: Variety,
-    ) -> VarietyRow {
-        VarietyRow {
-            source: source.into(),
-            motions: 10,
-            hands,
-            trajectory,
-            hand_action_accuracy_percent: None,
-            trajectory_action_accuracy_percent: 50.0,
-            bone_mean_deviation_mm: None,
-            hand_acc_dist_m_s2: None,
-            throw_opening_cm: None,
-        }
-    }
-
     #[test]
     fn multimodality_by_action_gives_ground_truth_in_units_and_the_rest_as_its_share() {
         let gt = variety_of(&[(Action::Throw, 4.0), (Action::Hold, 2.0)]);
         let report = VarietyReport {
             rows: vec![
-                variety_row("GT", Some(gt.clone()), gt),
-                variety_row(
+                VarietyRow::of_varieties("GT", Some(gt.clone()), gt),
+                VarietyRow::of_varieties(
                     "Ours",
                     Some(variety_of(&[(Action::Throw, 2.0), (Action::Hold, 2.2)])),
                     variety_of(&[(Action::Throw, 3.0)]),
                 ),
-                variety_row(
+                VarietyRow::of_varieties(
                     "VAE",
                     None,
                     variety_of(&[(Action::Throw, 1.0), (Action::Hold, 0.5)]),

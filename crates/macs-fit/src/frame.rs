@@ -317,21 +317,13 @@ pub fn initial_params(model: &HandModel, targets: &[DVec3; KEYPOINT_COUNT]) -> H
 #[cfg(test)]
 #[allow(clippy::unwrap_used)]
 mod tests {
-    use std::sync::Arc;
-
     use glam::DQuat;
-    use macs_core::hand::{HandShape, HandTemplate, Side};
 
     use super::*;
 
     #[test]
     fn the_smoothness_term_reads_a_quaternion_and_its_negation_as_one_rotation() {
-        let model = HandModel::new(
-            Arc::new(HandTemplate::procedural()),
-            Side::Right,
-            HandShape::CANONICAL,
-        )
-        .unwrap();
+        let [_, model] = HandModel::procedural_pair().unwrap();
         let previous = HandParams {
             translation: DVec3::new(0.1, 1.1, -0.3),
             rotation: DQuat::from_rotation_x(0.4),
@@ -367,12 +359,7 @@ mod tests {
 
     #[test]
     fn a_finger_pulled_past_its_limit_converges_on_the_limit_within_the_warm_budget() {
-        let model = HandModel::new(
-            Arc::new(HandTemplate::procedural()),
-            Side::Right,
-            HandShape::CANONICAL,
-        )
-        .unwrap();
+        let [_, model] = HandModel::procedural_pair().unwrap();
         let k = DOFS
             .iter()
             .position(|d| d.name == "index_pip_flexion")

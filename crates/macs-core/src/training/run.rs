@@ -427,54 +427,33 @@ mod tests {
         )
         .unwrap();
         assert_eq!(again.steps_done, 6);
-        let other_model = train(
-            &task(1),
-            &settings(),
+        let mismatch = |task: &TrajTraining, settings: &RunSettings| match train(
+            task,
+            settings,
             &straight,
             false,
             &device,
             &mut |_| {},
-        );
-        assert!(matches!(
-            other_model,
-            Err(TrainError::Mismatch {
-                what: "model config",
-                ..
-            })
-        ));
+        ) {
+            Err(TrainError::Mismatch { what, .. }) => what,
+            other => panic!("{other:?}"),
+        };
+        assert_eq!(mismatch(&task(1), &settings()), "model config");
         let other_run = RunSettings {
             seed: 12,
             ..settings()
         };
-        let refused = train(&task(0), &other_run, &straight, false, &device, &mut |_| {});
-        assert!(matches!(
-            refused,
-            Err(TrainError::Mismatch {
-                what: "run settings",
-                ..
-            })
-        ));
+        assert_eq!(mismatch(&task(0), &other_run), "run settings");
         // Other loss weights (the Table 3 ablation without L_vel) are another objective: the
         // config does not hold them, the checkpoint does, and run.json says which.
         let without_vel = TrajLossWeights {
             vel: 0.0,
             ..TrajLossWeights::new()
         };
-        let refused = train(
-            &task_weighted(0, without_vel),
-            &settings(),
-            &straight,
-            false,
-            &device,
-            &mut |_| {},
+        assert_eq!(
+            mismatch(&task_weighted(0, without_vel), &settings()),
+            "loss weights"
         );
-        assert!(matches!(
-            refused,
-            Err(TrainError::Mismatch {
-                what: "loss weights",
-                ..
-            })
-        ));
         let summary = fs::read_to_string(straight.join("run.json")).unwrap();
         let summary: serde_json::Value = serde_json::from_str(&summary).unwrap();
         assert_eq!(summary["loss_weights"]["vel"], 5.0);
