@@ -40,8 +40,11 @@ pub fn mass_feature(mass_kg: f64) -> Result<f32, DiffusionError> {
     Ok(((mass_kg.ln() - REFERENCE_MASS_KG.ln()) / std::f64::consts::LN_10) as f32)
 }
 
-/// [mass feature, one-hot action…]: the per-sample conditioning c. `None` (a trajectory given
-/// by the user, or HandDiff's action-free use) leaves all six action entries 0.
+/// [mass feature, one-hot action…]: the per-sample conditioning c. `None` leaves all six
+/// action entries 0, a condition no shipped network saw in training (each trained on its
+/// clips' actions, with no condition dropout): the pipeline always names an action, a drawn
+/// path's included, and a library caller that passes `None` gets what the networks make of
+/// an input outside their data.
 ///
 /// # Errors
 ///

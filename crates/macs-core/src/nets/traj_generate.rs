@@ -19,7 +19,8 @@ use crate::rotation::RigidTransform;
 pub struct MotionRequest {
     /// Object mass in kilograms.
     pub mass_kg: f64,
-    /// The action, or `None` for any.
+    /// The action. `None` zeroes the action one-hot, which no shipped network was trained on
+    /// (see [`condition_vector`](crate::diffusion::condition_vector)): it is not "any action".
     pub action: Option<Action>,
 }
 
