@@ -25,7 +25,7 @@ pub struct Motion {
     /// The object, as built for the request (its mesh is what the hands were fitted against).
     pub object: Object,
     /// The object's pose per frame, world frame (for objects other than the training sphere,
-    /// smoothed over time with the hands).
+    /// synthesized without a drawn path, smoothed over time with the hands).
     pub object_poses: Vec<RigidTransform>,
     /// HandDiff's keypoints per frame (`[left, right]`, MediaPipe order, world metres): the
     /// targets of the fit.
@@ -33,8 +33,9 @@ pub struct Motion {
     /// ConNet's contact probability of every hand vertex per frame, `[left, right]`.
     pub contacts: Vec<FrameContacts>,
     /// The fitted hands per frame: parameters (temporally smoothed with the object's poses for
-    /// objects other than the training sphere, as the paper does), the vertices skinned from
-    /// them, and diagnostics measured on those vertices.
+    /// objects other than the training sphere, as the paper does, unless the object follows a
+    /// drawn path or came through [`Pipeline::complete`](crate::Pipeline::complete)), the
+    /// vertices skinned from them, and diagnostics measured on those vertices.
     pub hands: Vec<FittedFrame>,
     /// What the caller should know about this result (e.g. a mass outside
     /// [`TRUSTED_MASS_KG`](crate::TRUSTED_MASS_KG)).

@@ -254,8 +254,11 @@ impl Pipeline {
             .collect();
         let contacts_s = clock.lap();
         enter(Stage::Fit)?;
+        // The paper's smoothing, for objects it was not trained on; not along a drawn path,
+        // whose poses are the user's geometry (the one-sided kernel would pull its ends in).
+        let smooth = !request.object.is_training_sphere() && request.trajectory.is_none();
         let (hands, object_poses) =
-            self.fit(&object, request, object_poses, &keypoints, &contacts)?;
+            self.fit(&object, smooth, object_poses, &keypoints, &contacts)?;
         let timings = StageTimings {
             trajectory_s,
             hands_s,
@@ -278,8 +281,9 @@ impl Pipeline {
     /// The last two stages alone: ConNet's contacts and the fit for object poses and both
     /// hands' keypoints that came from elsewhere (a baseline generator, a capture, another
     /// model), with `request` giving the mass, action and object. The poses and keypoints are
-    /// used as given (world frame, one entry per frame); the request's trajectory and seed are
-    /// not used.
+    /// used as given (world frame, one entry per frame), so the paper's temporal smoothing,
+    /// which would move the poses, is not applied, whatever the object; the request's
+    /// trajectory and seed are not used.
     ///
     /// # Errors
     ///
@@ -313,7 +317,7 @@ impl Pipeline {
             .remove(0);
         let contacts_s = clock.lap();
         let (hands, object_poses) =
-            self.fit(&object, request, object_poses, &keypoints, &contacts)?;
+            self.fit(&object, false, object_poses, &keypoints, &contacts)?;
         Ok(Motion {
             timings: StageTimings {
                 contacts_s,
@@ -382,12 +386,12 @@ impl Pipeline {
     }
 
     /// Fits both hands to `keypoints` and `contacts` against the object at `object_poses`.
-    /// For objects other than the training sphere, hands and object are then smoothed together
-    /// (paper Sec. 3.2), and the smoothed poses come back with the hands.
+    /// With `smooth`, hands and object are then smoothed together (paper Sec. 3.2), and the
+    /// smoothed poses come back with the hands.
     fn fit(
         &self,
         object: &Object,
-        request: &Request,
+        smooth: bool,
         object_poses: Vec<RigidTransform>,
         keypoints: &[FrameKeypoints],
         contacts: &[FrameContacts],
@@ -398,7 +402,7 @@ impl Pipeline {
             object_poses,
         };
         let mut hands = fit_sequence(&self.hand_models, Some(object), &targets, &self.fit)?;
-        if request.object.is_training_sphere() {
+        if !smooth {
             return Ok((hands, targets.object_poses));
         }
         let smoothed = macs_fit::smooth_fitted(

@@ -172,7 +172,7 @@ impl ObjectShape {
     }
 
     /// Whether this is the object the networks were trained on; every other shape gets the
-    /// paper's temporal smoothing after the fit.
+    /// paper's temporal smoothing after the fit (unless it follows a drawn path).
     pub fn is_training_sphere(&self) -> bool {
         matches!(self, ObjectShape::Sphere)
     }

@@ -389,6 +389,16 @@ fn unseen_objects_from_shapes_and_mesh_files_are_held_and_smoothed() {
             .translation
             .distance(frame.params[1].translation);
         assert!(moved > 1e-6, "{object:?}: no smoothing");
+        // Poses a caller gives are kept as given: completing this motion again does not smooth
+        // its object a second time.
+        let again = pipeline()
+            .complete(
+                &request,
+                motion.object_poses.clone(),
+                motion.keypoints.clone(),
+            )
+            .unwrap();
+        assert_eq!(again.object_poses, motion.object_poses, "{object:?}");
         assert_eq!(
             motion.object.name(),
             if matches!(object, ObjectShape::Box) {
