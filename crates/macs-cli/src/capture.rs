@@ -9,7 +9,7 @@ use macs::core::data::{Dataset, MANIFEST_FILE, Manifest};
 use macs::core::export::check_writable;
 use macs::core::hand::HandTemplate;
 use macs::fit::capture::stats::{ClipStats, MassStats, TRENDS, by_mass, clip_stats};
-use macs::fit::capture::{CaptureConfig, capture_dataset};
+use macs::fit::capture::{CaptureConfig, capture_dataset, remove_stale_clips};
 use rayon::prelude::*;
 
 use crate::args::CaptureArgs;
@@ -59,7 +59,8 @@ fn generate(args: &CaptureArgs, out: &Path) -> anyhow::Result<()> {
     let config = config_of(args)?;
     config.validate()?;
     let manifest_path = out.join(MANIFEST_FILE);
-    if manifest_path.exists() {
+    let replaces_dataset = manifest_path.exists();
+    if replaces_dataset {
         if !args.force {
             bail!(
                 "{} already holds a dataset; pass --force to regenerate it (clips that match are kept)",
@@ -92,6 +93,16 @@ fn generate(args: &CaptureArgs, out: &Path) -> anyhow::Result<()> {
     })
     .with_context(|| format!("capturing into {}", out.display()))?;
     bar.finish_and_clear();
+    // A dataset replaced whole: the old protocol's clips go (a folder of clips without a
+    // manifest is not ours to tidy). The new dataset is complete either way, so a file that
+    // cannot be removed is a warning.
+    if replaces_dataset {
+        match remove_stale_clips(out, &manifest) {
+            Ok(0) => {}
+            Ok(removed) => eprintln!("removed {removed} clips the new manifest does not list"),
+            Err(error) => eprintln!("warning: {error}"),
+        }
+    }
     let seconds = started.elapsed().as_secs_f64();
     if args.json {
         println!(

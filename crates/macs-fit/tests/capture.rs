@@ -16,7 +16,7 @@ use macs_core::object::closest_point_on_triangle;
 use macs_fit::capture::stats::{TRENDS, by_mass, clip_stats};
 use macs_fit::capture::{
     CONTACT_DISTANCE_M, CaptureConfig, CapturedTake, ClipSettings, GRAVITY_M_S2, Subject, TakeSpec,
-    TakeStyle, capture_dataset, capture_take, choreograph, take_seed, to_clip,
+    TakeStyle, capture_dataset, capture_take, choreograph, remove_stale_clips, take_seed, to_clip,
 };
 
 const MASSES: [f64; 5] = [0.175, 2.0, 3.6, 3.9, 4.9];
@@ -276,12 +276,15 @@ fn the_same_seed_writes_the_same_bytes_whatever_the_thread_count() {
         (6, 4, 8)
     );
 
-    // Captured again without the gap mass, the folder holds that protocol's files alone: the
-    // gap clips and a killed write's temporary file go, a file capture never writes stays.
+    // Captured again without the gap mass, the gap clips stay until the dataset is tidied as
+    // a replacement: then the folder holds that protocol's files alone. The gap clips and a
+    // killed write's temporary file go, a file capture never writes stays.
     let clips = a.path().join("clips");
     std::fs::write(clips.join(".s0_m0.175_throw_t00.npz.77-3.tmp"), b"half").unwrap();
     std::fs::write(clips.join("notes.txt"), b"mine").unwrap();
-    capture_dataset(&config, a.path(), "test", &|_, _| {}).unwrap();
+    let manifest = capture_dataset(&config, a.path(), "test", &|_, _| {}).unwrap();
+    assert_eq!(files_of(a.path()).len(), fb.len() + 2 + 2);
+    assert_eq!(remove_stale_clips(a.path(), &manifest).unwrap(), 3);
     let mut after = files_of(a.path());
     assert_eq!(
         after.remove(Path::new("clips/notes.txt")),

@@ -22,6 +22,7 @@ pub use grasp::{GraspRequest, HandGrasp, plan_grasp, support_from_load};
 pub use macs_core::seed::derive_seed;
 pub use protocol::{
     CaptureConfig, DatasetError, GAP_MASSES_KG, TRAINING_MASSES_KG, capture_dataset,
+    remove_stale_clips,
 };
 pub use record::to_clip;
 pub use subject::Subject;

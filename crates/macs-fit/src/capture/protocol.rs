@@ -241,8 +241,9 @@ pub enum DatasetError {
 /// Captures the whole protocol of `config` into `dir` (clips under `dir/clips/`, then
 /// `dir/manifest.json`). Takes run in parallel; each clip is written atomically as soon as it
 /// is done, and a clip already on disk that agrees with its take is kept, so an interrupted
-/// run picks up where it stopped. Once the manifest is written, the clips it does not list
-/// are removed (see `remove_stale_clips`). `progress(done, total)` is called after every take.
+/// run picks up where it stopped. Clips of another protocol already there stay (see
+/// [`remove_stale_clips`] to replace a dataset). `progress(done, total)` is called after every
+/// take.
 pub fn capture_dataset(
     config: &CaptureConfig,
     dir: &Path,
@@ -307,17 +308,23 @@ pub fn capture_dataset(
         clips: entries,
     };
     manifest.write(dir, true)?;
-    remove_stale_clips(&clips_dir, &manifest)?;
     Ok(manifest)
 }
 
-/// Removes from `clips_dir` the clips `manifest` does not list, and the temporary files of
-/// clip writes that a killed run left.
+/// Removes from `dir/clips/` the clips `manifest` does not list, and the temporary files of
+/// clip writes that a killed run left; returns how many files went.
 ///
-/// Those clips are what an earlier protocol captured there (a `--force` run with fewer masses,
-/// or a copy of a bigger dataset). No loader reads them, but they make the folder look like more
-/// data than it is. Only names a capture writes are touched: anything else in the folder stays.
-fn remove_stale_clips(clips_dir: &Path, manifest: &Manifest) -> Result<(), DatasetError> {
+/// For a capture that replaces a dataset (`macs capture --force`): the clips of the earlier
+/// protocol (more masses, or a copy of a bigger dataset) are read by no loader, but make the
+/// folder look like more data than it is. Only names a capture writes are touched: anything
+/// else in the folder stays. Not part of [`capture_dataset`], which may add to a folder of
+/// clips assembled otherwise.
+///
+/// # Errors
+///
+/// [`DatasetError::RemoveStale`] when the folder cannot be listed or a file removed.
+pub fn remove_stale_clips(dir: &Path, manifest: &Manifest) -> Result<usize, DatasetError> {
+    let clips_dir = dir.join("clips");
     let listed: std::collections::HashSet<&str> = manifest
         .clips
         .iter()
@@ -327,16 +334,18 @@ fn remove_stale_clips(clips_dir: &Path, manifest: &Manifest) -> Result<(), Datas
         path: path.to_path_buf(),
         source,
     };
-    let entries = std::fs::read_dir(clips_dir).map_err(|e| io_error(clips_dir, e))?;
+    let entries = std::fs::read_dir(&clips_dir).map_err(|e| io_error(&clips_dir, e))?;
+    let mut removed = 0;
     for entry in entries {
-        let entry = entry.map_err(|e| io_error(clips_dir, e))?;
+        let entry = entry.map_err(|e| io_error(&clips_dir, e))?;
         let name = entry.file_name();
         let Some(name) = name.to_str() else { continue };
         if is_stale(name, &listed) && entry.file_type().is_ok_and(|t| t.is_file()) {
             std::fs::remove_file(entry.path()).map_err(|e| io_error(&entry.path(), e))?;
+            removed += 1;
         }
     }
-    Ok(())
+    Ok(removed)
 }
 
 /// Whether the file `name` in `clips/` is a clip outside `listed`, or a clip's temporary file
