@@ -42,8 +42,13 @@ impl Default for FitWeights {
 }
 
 /// Everything that controls a fit.
+///
+/// Read from a file, a setting this version does not know is refused rather than ignored:
+/// `smoothing_sigma_frames` left the config on 2026-12-22 (the pipeline smooths hands and
+/// object together, `smooth_fitted`), and a saved config that still sets it would otherwise
+/// fit unsmoothed hands without a word.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct FitConfig {
     /// Term weights.
     pub weights: FitWeights,
@@ -207,6 +212,23 @@ impl FitConfig {
 #[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_saved_config_round_trips_and_a_setting_this_version_lacks_is_refused() {
+        let config = FitConfig::non_penetrating();
+        let json = serde_json::to_value(config).unwrap();
+        assert_eq!(
+            serde_json::from_value::<FitConfig>(json.clone()).unwrap(),
+            config
+        );
+        let mut old = json;
+        old["smoothing_sigma_frames"] = serde_json::json!(3.0);
+        let error = serde_json::from_value::<FitConfig>(old).unwrap_err();
+        assert!(
+            error.to_string().contains("smoothing_sigma_frames"),
+            "{error}"
+        );
+    }
 
     #[test]
     fn the_presets_pass_and_each_unusable_setting_is_named() {

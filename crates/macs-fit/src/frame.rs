@@ -25,10 +25,12 @@ pub struct FrameDiagnostics {
     /// Solver iterations spent: cost evaluations of accepted and rejected steps, and damping
     /// raises after a singular system; a restart's and the push-out rounds' included.
     pub iterations: usize,
-    /// Whether the solve stopped because a step gained next to nothing (or nothing was left
-    /// to gain), rather than at its evaluation budget or with its damping given up. The
-    /// pipeline's warm budget is small (12), so a fast frame can end unconverged; its keypoint
-    /// error says how far off it stayed.
+    /// Whether the solve stopped on its tolerance tests (a step that gained next to nothing,
+    /// a model that predicts next to nothing, or nothing left to gain) rather than at its
+    /// evaluation budget. The tests also end a solve stuck at a kink of the cost, where steps
+    /// are rejected until the damped step predicts nothing: `true` means stopped, not
+    /// optimal. The pipeline's warm budget is small (12), so a fast frame can end unconverged;
+    /// its keypoint error says how far off it stayed.
     #[serde(default)]
     pub converged: bool,
     /// Final value of the cost of Eq. 15 (distances in mm).

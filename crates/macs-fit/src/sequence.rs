@@ -260,6 +260,8 @@ fn push_out(
         };
         let (params, diagnostics) = round.solve(best.0, config.max_fresh_iterations);
         if diagnostics.max_penetration_mm >= best.1.max_penetration_mm {
+            // Not kept, but spent.
+            best.1.iterations += diagnostics.iterations;
             break;
         }
         best = (
