@@ -226,6 +226,27 @@ fn trains_resumes_and_refuses_what_it_cannot_continue() {
         );
     }
     assert!(!dir.path().join("runs_eps").exists());
+    let (ok, _, stderr) = macs(
+        dir.path(),
+        &[
+            "train",
+            "traj",
+            "--data",
+            "data",
+            "--out",
+            "runs_eps",
+            "--predict",
+            "noise",
+            "--traj-schedule",
+            "linear",
+            "--steps",
+            "1",
+            "--batch",
+            "2",
+        ],
+    );
+    assert!(ok, "{stderr}");
+    assert!(dir.path().join("runs_eps/traj/weights.bpk").exists());
 
     let (ok, _, stderr) = macs(
         dir.path(),

@@ -88,7 +88,11 @@ pub fn write_atomic(path: &Path, bytes: &[u8], overwrite: bool) -> Result<(), Wr
 /// links; elsewhere (FAT, some network shares) a rename after the caller's check.
 fn put_in_place_unless_taken(temp: &Path, path: &Path) -> std::io::Result<()> {
     match fs::hard_link(temp, path) {
-        Ok(()) => fs::remove_file(temp),
+        Ok(()) => {
+            // The file is in place: a temporary name left behind is a leftover, not a failure.
+            let _ = fs::remove_file(temp);
+            Ok(())
+        }
         Err(error) if error.kind() == std::io::ErrorKind::AlreadyExists => Err(error),
         Err(_) => fs::rename(temp, path),
     }
