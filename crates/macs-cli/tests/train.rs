@@ -206,45 +206,30 @@ fn trains_resumes_and_refuses_what_it_cannot_continue() {
     assert!(!ok && stderr.contains("applies to traj only"), "{stderr}");
     // The paper's ε objective with the cosine schedule (the default) is refused before any
     // work; with the paper's linear schedule it trains.
-    for network in ["traj", "hand"] {
-        let (ok, _, stderr) = macs(
-            dir.path(),
-            &[
-                "train",
-                network,
-                "--data",
-                "data",
-                "--out",
-                "runs_eps",
-                "--predict",
-                "noise",
-            ],
-        );
-        assert!(
-            !ok && stderr.contains("--predict noise with the cosine schedule"),
-            "{stderr}"
-        );
-    }
-    assert!(!dir.path().join("runs_eps").exists());
-    let (ok, _, stderr) = macs(
-        dir.path(),
-        &[
+    let noise = |network: &str, extra: &[&str]| {
+        let mut args = vec![
             "train",
-            "traj",
+            network,
             "--data",
             "data",
             "--out",
             "runs_eps",
             "--predict",
             "noise",
-            "--traj-schedule",
-            "linear",
-            "--steps",
-            "1",
-            "--batch",
-            "2",
-        ],
-    );
+        ];
+        args.extend(extra);
+        macs(dir.path(), &args)
+    };
+    for network in ["traj", "hand"] {
+        let (ok, _, stderr) = noise(network, &[]);
+        assert!(
+            !ok && stderr.contains("--predict noise with the cosine schedule"),
+            "{stderr}"
+        );
+    }
+    assert!(!dir.path().join("runs_eps").exists());
+    let linear = ["--traj-schedule", "linear", "--steps", "1", "--batch", "2"];
+    let (ok, _, stderr) = noise("traj", &linear);
     assert!(ok, "{stderr}");
     assert!(dir.path().join("runs_eps/traj/weights.bpk").exists());
 
