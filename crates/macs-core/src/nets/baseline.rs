@@ -23,7 +23,8 @@ use super::weights::{
     MAX_DIFFUSION_STEPS, MAX_DIFFUSION_WIDTH, NetworkConfig, check_groups, check_size,
 };
 use super::{
-    FramePadding, HAND_CHANNELS, HandDataStats, TRAJ_CHANNELS, TrajDataStats, Vae1d, Vae1dConfig,
+    FramePadding, HAND_CHANNELS, HandDataStats, NetError, TRAJ_CHANNELS, TrajDataStats, Vae1d,
+    Vae1dConfig,
 };
 use crate::diffusion::{CONDITION_DIM, NoiseSource, without_mass};
 
@@ -242,20 +243,37 @@ impl Baseline {
     /// Samples `[batch, channels, frames]` (normalised) for the conditions `[batch, 7]` and,
     /// for hands, the normalised trajectories `side` `[batch, 21, frames]`, drawing z from
     /// `noise`.
+    ///
+    /// # Errors
+    ///
+    /// [`NetError::ShapeMismatch`] for a hand half without its trajectories (or with
+    /// trajectories of another batch or length), or a trajectory half given some: the decoder
+    /// would otherwise panic on its channel count, or ignore them.
     pub fn sample(
         &self,
         condition: Tensor<2>,
         side: Option<Tensor<3>>,
         frames: usize,
         noise: &mut NoiseSource,
-    ) -> Tensor<3> {
+    ) -> Result<Tensor<3>, NetError> {
         let batch = condition.dims()[0];
+        match (&side, self.generator.takes_side()) {
+            (None, false) => {}
+            (Some(side), true) if side.dims()[0] == batch && side.dims()[2] == frames => {}
+            (side, _) => {
+                return Err(NetError::ShapeMismatch {
+                    expected: "the [batch, 21, frames] trajectories a hand half reads, and none for a trajectory half",
+                    got: side.as_ref().map(|s| s.dims().to_vec()).unwrap_or_default(),
+                });
+            }
+        }
         let z = noise.gaussian(
             self.generator.latent_shape(batch, frames),
             &condition.device(),
         );
-        self.generator
-            .decode(z, frames, side, self.condition(condition))
+        Ok(self
+            .generator
+            .decode(z, frames, side, self.condition(condition)))
     }
 }
 
@@ -294,8 +312,22 @@ mod tests {
                 let mut noise = NoiseSource::new(5);
                 let side =
                     (target == BaselineTarget::Hands).then(|| noise.gaussian([3, 21, 10], &device));
-                let x = model.sample(c.clone(), side.clone(), 10, &mut noise);
+                let x = model
+                    .sample(c.clone(), side.clone(), 10, &mut noise)
+                    .unwrap();
                 assert_eq!(x.dims(), [3, target.channels(), 10]);
+                // The other half's side input, or trajectories of another length, are errors
+                // (a hand half without trajectories used to panic in its decoder).
+                let wrong = match &side {
+                    Some(_) => [None, Some(noise.gaussian([3, 21, 9], &device))],
+                    None => [Some(noise.gaussian([3, 21, 10], &device)), None],
+                };
+                for other in wrong.into_iter().filter(|s| s.is_some() || side.is_some()) {
+                    assert!(matches!(
+                        model.sample(c.clone(), other, 10, &mut noise),
+                        Err(NetError::ShapeMismatch { .. })
+                    ));
+                }
                 if let Some(d) = &model.discriminator {
                     assert_eq!(d.forward(x, side, c.clone()).dims(), [3]);
                 }
@@ -315,8 +347,12 @@ mod tests {
                 &device,
             )
         };
-        let light = model.sample(c(0.2), None, 8, &mut NoiseSource::new(1));
-        let heavy = model.sample(c(4.9), None, 8, &mut NoiseSource::new(1));
+        let light = model
+            .sample(c(0.2), None, 8, &mut NoiseSource::new(1))
+            .unwrap();
+        let heavy = model
+            .sample(c(4.9), None, 8, &mut NoiseSource::new(1))
+            .unwrap();
         assert_eq!(light.into_data(), heavy.into_data());
     }
 }

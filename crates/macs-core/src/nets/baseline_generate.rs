@@ -65,7 +65,7 @@ impl BaselineGenerator {
         }
         let condition = request_conditions(requests, device)?; // [batch, 7]
         let mut noise = NoiseSource::new(seed);
-        let sample = self.model.sample(condition, None, frames, &mut noise); // [batch, 21, frames]
+        let sample = self.model.sample(condition, None, frames, &mut noise)?; // [batch, 21, frames]
         traj_from_sample(sample, &self.config.traj_stats)
     }
 
@@ -98,7 +98,7 @@ impl BaselineGenerator {
         let mut noise = NoiseSource::new(seed);
         let sample = self
             .model
-            .sample(condition, Some(trajectory), frames, &mut noise);
+            .sample(condition, Some(trajectory), frames, &mut noise)?;
         keypoints_along(self.config.hand_stats.denormalise(sample), tracks)
     }
 

@@ -142,6 +142,11 @@ impl Vae1d {
         [batch, self.latent_channels, Self::latent_frames(frames)]
     }
 
+    /// Whether it reads a side input (the hand half's object trajectory).
+    pub fn takes_side(&self) -> bool {
+        self.side.is_some()
+    }
+
     /// The posterior q(z | x, side, c) of the normalised data `x` `[batch, channels, frames]`
     /// with its side input `[batch, side, frames]` (`None` for a VAE without one) under the
     /// conditions `[batch, 7]`.
