@@ -214,12 +214,20 @@ pub fn train<T: Trainable>(
                 device,
             )
             .map_err(|source| TrainError::Step { step, source })?;
-        let objective = losses.first().copied().unwrap_or(f64::NAN);
-        if !objective.is_finite() {
-            let source = NetError::NonFinite {
-                quantity: "the training loss",
-                value: objective,
-            };
+        // Every labelled loss, not only the objective: the VAE-GAN's discriminator trains on
+        // its own loss, which can diverge while the generator's total stays finite, and a
+        // checkpoint would then keep the broken discriminator.
+        let diverged = match losses.first() {
+            None => Some(("the training loss", f64::NAN)),
+            Some(_) => task
+                .loss_names()
+                .iter()
+                .zip(&losses)
+                .find(|(_, value)| !value.is_finite())
+                .map(|(name, value)| (*name, *value)),
+        };
+        if let Some((quantity, value)) = diverged {
+            let source = NetError::NonFinite { quantity, value };
             return Err(TrainError::Step { step, source });
         }
         model = next;
@@ -364,6 +372,84 @@ mod tests {
             .with_diffusion_steps(20)
             .with_seed(seed);
         TrajTraining::new(config, weights, tiny_clips(5, 12)).unwrap()
+    }
+
+    /// TrajDiff's training with one part of its loss made NaN from `from_step` on: what a
+    /// second network trained beside the generator (the VAE-GAN's discriminator) does when it
+    /// diverges while the objective stays finite.
+    struct DivergingPart {
+        inner: TrajTraining,
+        from_step: usize,
+        calls: std::cell::Cell<usize>,
+    }
+
+    impl Trainable for DivergingPart {
+        type Model = <TrajTraining as Trainable>::Model;
+        type Config = <TrajTraining as Trainable>::Config;
+
+        fn name(&self) -> &'static str {
+            self.inner.name()
+        }
+
+        fn loss_names(&self) -> &'static [&'static str] {
+            self.inner.loss_names()
+        }
+
+        fn examples(&self) -> usize {
+            self.inner.examples()
+        }
+
+        fn config(&self) -> &Self::Config {
+            self.inner.config()
+        }
+
+        fn init(&self, device: &Device) -> Self::Model {
+            self.inner.init(device)
+        }
+
+        fn step(
+            &self,
+            model: Self::Model,
+            optimizer: &mut ModuleOptimizer,
+            batch: &[usize],
+            noise: &mut NoiseSource,
+            learning_rate: f64,
+            device: &Device,
+        ) -> Result<(Self::Model, Vec<f64>), NetError> {
+            let (model, mut losses) =
+                self.inner
+                    .step(model, optimizer, batch, noise, learning_rate, device)?;
+            let call = self.calls.get();
+            self.calls.set(call + 1);
+            if call >= self.from_step {
+                losses[2] = f64::NAN;
+            }
+            Ok((model, losses))
+        }
+    }
+
+    #[test]
+    fn a_part_of_the_loss_that_diverges_stops_the_run_with_its_name() {
+        let device = Device::flex().autodiff();
+        let dir = tempfile::tempdir().unwrap();
+        let task = DivergingPart {
+            inner: task(0),
+            from_step: 2,
+            calls: std::cell::Cell::new(0),
+        };
+        let error = train(&task, &settings(), dir.path(), false, &device, &mut |_| {}).unwrap_err();
+        let name = task.loss_names()[2];
+        assert!(
+            matches!(
+                &error,
+                TrainError::Step {
+                    step: 2,
+                    source: NetError::NonFinite { quantity, .. },
+                } if *quantity == name
+            ),
+            "{error}"
+        );
+        assert!(!dir.path().join("weights.bpk").exists());
     }
 
     fn settings() -> RunSettings {
