@@ -13,7 +13,7 @@ use macs_core::mesh::TriMesh;
 use macs_core::object::{Object, SurfaceQuery};
 use macs_core::rotation::RigidTransform;
 use macs_fit::capture::CONTACT_DISTANCE_M;
-use macs_fit::{FitConfig, FitError, FittedFrame, SequenceTargets, fit_sequence};
+use macs_fit::{FitConfig, FitError, FittedFrame, SequenceTargets, fit_sequence, smooth_fitted};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -536,6 +536,37 @@ fn bad_inputs_are_errors_and_the_solver_never_emits_nan() {
         fit_sequence(&hands, None, &targets, &config),
         Err(FitError::ContactsWithoutObject)
     ));
+    // Smoothing a fit needs the fit of these targets, frame for frame, and a width.
+    let targets = SequenceTargets {
+        keypoints: vec![good; 4],
+        object_poses: vec![RigidTransform::IDENTITY; 4],
+        ..SequenceTargets::default()
+    };
+    let mut fitted = fit_sequence(&hands, Some(&ball), &targets, &config).unwrap();
+    for sigma in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        assert!(matches!(
+            smooth_fitted(&hands, Some(&ball), &targets, &mut fitted, sigma, &config),
+            Err(FitError::InvalidConfig { .. })
+        ));
+    }
+    assert!(matches!(
+        smooth_fitted(
+            &hands,
+            Some(&ball),
+            &targets,
+            &mut fitted[..3],
+            3.0,
+            &config
+        ),
+        Err(FitError::FrameCountMismatch {
+            expected: 4,
+            got: 3,
+            ..
+        })
+    ));
+    // A still clip stays still, and so does its object.
+    let poses = smooth_fitted(&hands, Some(&ball), &targets, &mut fitted, 3.0, &config).unwrap();
+    assert_eq!(poses, targets.object_poses);
     // A NaN weight made the cost NaN and returned the hands unfitted, without an error.
     let mut nan_weight = config;
     nan_weight.weights.touch = f64::NAN;
