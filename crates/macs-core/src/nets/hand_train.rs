@@ -165,8 +165,8 @@ impl Trainable for HandTraining {
         &self.config
     }
 
-    fn loss_weights_json(&self) -> Option<String> {
-        serde_json::to_string(&self.weights).ok()
+    fn loss_weights(&self) -> Option<serde_json::Value> {
+        serde_json::to_value(&self.weights).ok()
     }
 
     fn init(&self, device: &Device) -> HandDiff {

@@ -39,11 +39,11 @@ pub trait Trainable {
     /// continues another model.
     fn config(&self) -> &Self::Config;
 
-    /// The loss weights as JSON, for a network whose config does not hold them (TrajDiff's
-    /// and HandDiff's λ, which the Table 3 ablations change): the checkpoint and `run.json`
-    /// record them, and a resume under other weights is refused, as one under another config
-    /// is. `None` (the default) where the config says it all.
-    fn loss_weights_json(&self) -> Option<String> {
+    /// The loss weights, for a network whose config does not hold them (TrajDiff's and
+    /// HandDiff's λ, which the Table 3 ablations change): the checkpoint and `run.json` record
+    /// them, and a resume under other weights is refused, as one under another config is.
+    /// `None` (the default) where the config says it all.
+    fn loss_weights(&self) -> Option<serde_json::Value> {
         None
     }
 

@@ -139,8 +139,8 @@ impl Trainable for TrajTraining {
         &self.config
     }
 
-    fn loss_weights_json(&self) -> Option<String> {
-        serde_json::to_string(&self.weights).ok()
+    fn loss_weights(&self) -> Option<serde_json::Value> {
+        serde_json::to_value(&self.weights).ok()
     }
 
     fn init(&self, device: &Device) -> TrajDiff {

@@ -40,12 +40,12 @@ pub struct Checkpoint {
     #[serde(default)]
     pub examples: Option<usize>,
     /// The loss weights it was made with, where the config does not hold them
-    /// ([`Trainable::loss_weights_json`]). `None` for the other networks, and in checkpoints
+    /// ([`Trainable::loss_weights`]). `None` for the other networks, and in checkpoints
     /// written before it was recorded (not compared then).
     ///
-    /// [`Trainable::loss_weights_json`]: crate::nets::Trainable::loss_weights_json
+    /// [`Trainable::loss_weights`]: crate::nets::Trainable::loss_weights
     #[serde(default)]
-    pub loss_weights_json: Option<String>,
+    pub loss_weights: Option<serde_json::Value>,
 }
 
 /// The model and optimiser bytes of a checkpoint.
@@ -70,7 +70,7 @@ impl Checkpoint {
         config_json: String,
         settings: RunSettings,
         examples: usize,
-        loss_weights_json: Option<String>,
+        loss_weights: Option<serde_json::Value>,
     ) -> Self {
         Self {
             format_version: FORMAT_VERSION,
@@ -79,7 +79,7 @@ impl Checkpoint {
             config_json,
             settings,
             examples: Some(examples),
-            loss_weights_json,
+            loss_weights,
         }
     }
 

@@ -60,7 +60,7 @@ pub struct RunSummary {
     /// The losses of the last step, labelled.
     pub last_losses: Vec<(String, f64)>,
     /// The loss weights, for a network whose config does not hold them
-    /// ([`Trainable::loss_weights_json`]); left out of `run.json` for the others.
+    /// ([`Trainable::loss_weights`]); left out of `run.json` for the others.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub loss_weights: Option<serde_json::Value>,
 }
@@ -130,8 +130,8 @@ pub fn train<T: Trainable>(
                 if checkpoint.examples.is_some_and(|n| n != task.examples()) {
                     return Err(mismatch("dataset (another number of examples)"));
                 }
-                if checkpoint.loss_weights_json.is_some()
-                    && checkpoint.loss_weights_json != task.loss_weights_json()
+                if checkpoint.loss_weights.is_some()
+                    && checkpoint.loss_weights != task.loss_weights()
                 {
                     return Err(mismatch("loss weights"));
                 }
@@ -190,7 +190,7 @@ pub fn train<T: Trainable>(
             config_json.clone(),
             settings.clone(),
             task.examples(),
-            task.loss_weights_json(),
+            task.loss_weights(),
         );
         checkpoint.save(&checkpoint_dir, &state)
     };
@@ -217,16 +217,16 @@ pub fn train<T: Trainable>(
         // Every labelled loss, not only the objective: the VAE-GAN's discriminator trains on
         // its own loss, which can diverge while the generator's total stays finite, and a
         // checkpoint would then keep the broken discriminator.
-        let diverged = match losses.first() {
-            None => Some(("the training loss", f64::NAN)),
-            Some(_) => task
-                .loss_names()
-                .iter()
-                .zip(&losses)
-                .find(|(_, value)| !value.is_finite())
-                .map(|(name, value)| (*name, *value)),
+        let diverged = match losses.iter().position(|value| !value.is_finite()) {
+            _ if losses.is_empty() => Some((0, f64::NAN)),
+            found => found.map(|i| (i, losses[i])),
         };
-        if let Some((quantity, value)) = diverged {
+        if let Some((i, value)) = diverged {
+            let quantity = task
+                .loss_names()
+                .get(i)
+                .copied()
+                .unwrap_or("the training loss");
             let source = NetError::NonFinite { quantity, value };
             return Err(TrainError::Step { step, source });
         }
@@ -280,9 +280,7 @@ pub fn train<T: Trainable>(
         seconds,
         settings: settings.clone(),
         last_losses,
-        loss_weights: task
-            .loss_weights_json()
-            .and_then(|json| serde_json::from_str(&json).ok()),
+        loss_weights: task.loss_weights(),
     };
     let json = serde_json::to_vec_pretty(&summary).map_err(|error| TrainError::Corrupt {
         path: summary_path.clone(),
