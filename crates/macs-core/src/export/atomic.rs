@@ -115,6 +115,18 @@ pub fn check_writable(path: &Path) -> Result<(), WriteError> {
         })
 }
 
+/// The file name a temporary file of [`write_atomic`] was writing (`.NAME.PID-N.tmp` →
+/// `NAME`), or `None` for any other name: what a folder's cleanup may remove after a kill.
+pub fn temporary_target(file_name: &str) -> Option<&str> {
+    let (target, writer) = file_name
+        .strip_prefix('.')?
+        .strip_suffix(".tmp")?
+        .rsplit_once('.')?;
+    let (pid, counter) = writer.split_once('-')?;
+    let digits = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
+    (digits(pid) && digits(counter) && !target.is_empty()).then_some(target)
+}
+
 /// An empty path, or one naming a directory, would otherwise get "already exists" or the
 /// operating system's "No such file or directory" for a file it never named.
 fn check_names_a_file(path: &Path) -> Result<(), WriteError> {
@@ -170,6 +182,23 @@ mod tests {
         assert_eq!(fs::read(&path).unwrap(), b"two");
         // No temporary file is left behind.
         assert_eq!(fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+
+    #[test]
+    fn temporary_names_lead_back_to_their_target() {
+        let dir = tempfile::tempdir().unwrap();
+        let temp = temporary_beside(&dir.path().join("clip.npz")).unwrap();
+        let name = temp.file_name().unwrap().to_str().unwrap();
+        assert_eq!(temporary_target(name), Some("clip.npz"));
+        for other in [
+            "clip.npz",
+            ".clip.npz",
+            ".clip.npz.tmp",
+            ".clip.npz.x-1.tmp",
+            "..1-2.tmp",
+        ] {
+            assert_eq!(temporary_target(other), None, "{other}");
+        }
     }
 
     #[test]

@@ -4,5 +4,5 @@
 mod atomic;
 mod obj;
 
-pub use atomic::{WriteError, check_writable, write_atomic};
+pub use atomic::{WriteError, check_writable, temporary_target, write_atomic};
 pub use obj::mesh_to_obj;

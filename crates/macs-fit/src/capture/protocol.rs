@@ -348,15 +348,9 @@ pub fn remove_stale_clips(dir: &Path, manifest: &Manifest) -> Result<usize, Data
     Ok(removed)
 }
 
-/// Whether the file `name` in `clips/` is a clip outside `listed`, or a clip's temporary file
-/// (`.{clip}.{pid}-{n}.tmp`, as `write_atomic` names them).
+/// Whether the file `name` in `clips/` is a clip outside `listed`, or a clip's temporary file.
 fn is_stale(name: &str, listed: &std::collections::HashSet<&str>) -> bool {
-    let temporary_of = name
-        .strip_prefix('.')
-        .and_then(|n| n.strip_suffix(".tmp"))
-        .and_then(|n| n.rsplit_once('.'))
-        .map(|(clip, _writer)| clip);
-    match temporary_of {
+    match macs_core::export::temporary_target(name) {
         Some(clip) => ClipEntry::is_clip_file_name(clip),
         None => ClipEntry::is_clip_file_name(name) && !listed.contains(name),
     }
