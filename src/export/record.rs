@@ -132,9 +132,10 @@ impl MotionRecord {
     /// Whether this is a record of this version: its format name and version, a positive
     /// `fps` and `mass_kg`, `frames` rows in every per-frame array, one vertex count, 23 angles
     /// a frame, only finite numbers, rotations of unit length (within
-    /// [`QUATERNION_LENGTH_TOLERANCE`]), and warnings of one non-empty line each. The writers check it as the readers do, so that a
-    /// record edited or trimmed by hand fails with the array's name before any file is
-    /// written, rather than as a panic or as a JSON file whose NaN became `null`.
+    /// [`QUATERNION_LENGTH_TOLERANCE`]), and warnings of one non-empty line each. The writers
+    /// check it as the readers do, so that a record edited or trimmed by hand fails with the
+    /// array's name before any file is written, rather than as a panic or as a JSON file whose
+    /// NaN became `null`.
     ///
     /// # Errors
     ///

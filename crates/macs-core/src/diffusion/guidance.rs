@@ -166,43 +166,34 @@ mod tests {
 
     #[test]
     fn a_predictor_of_the_wrong_shape_is_reported_whichever_of_the_two_it_is() {
-        let device = Device::flex();
+        fn reported(
+            schedule: &NoiseSchedule,
+            conditioned: impl NoisePredictor<3>,
+            free: impl NoisePredictor<3>,
+        ) -> bool {
+            let mut guided = Guided {
+                conditioned,
+                free,
+                scale: GuidanceScale::new(2.0).unwrap(),
+            };
+            let options = DdpmOptions::default();
+            let result = sample_ddpm(
+                schedule,
+                &mut guided,
+                [1, 2, 4],
+                &Device::flex(),
+                0,
+                &options,
+            );
+            matches!(result, Err(DiffusionError::ShapeMismatch { .. }))
+        }
         let schedule = NoiseSchedule::linear(10).unwrap();
         let right = |x_t: Tensor<3>, _: &[usize]| x_t.zeros_like();
         let wrong = |x_t: Tensor<3>, _: &[usize]| x_t.slice([0..1, 0..1, 0..2]);
-        let options = DdpmOptions::default();
-        let guided = |conditioned_wrong: bool| {
-            let scale = GuidanceScale::new(2.0).unwrap();
-            let result = if conditioned_wrong {
-                sample_ddpm(
-                    &schedule,
-                    &mut Guided {
-                        conditioned: wrong,
-                        free: right,
-                        scale,
-                    },
-                    [1, 2, 4],
-                    &device,
-                    0,
-                    &options,
-                )
-            } else {
-                sample_ddpm(
-                    &schedule,
-                    &mut Guided {
-                        conditioned: right,
-                        free: wrong,
-                        scale,
-                    },
-                    [1, 2, 4],
-                    &device,
-                    0,
-                    &options,
-                )
-            };
-            matches!(result, Err(DiffusionError::ShapeMismatch { .. }))
-        };
-        assert!(guided(true), "a wrong conditioned prediction");
-        assert!(guided(false), "a wrong free prediction");
+        assert!(
+            reported(&schedule, wrong, right),
+            "a wrong conditioned prediction"
+        );
+        assert!(reported(&schedule, right, wrong), "a wrong free prediction");
     }
 }
