@@ -34,21 +34,27 @@ pub(crate) struct Drawing {
     pub(crate) path: PathDrawing,
 }
 
-/// Recent frame intervals, for the fps readout and the benchmark.
+/// Recent frame intervals, for the fps readout.
 #[derive(Default)]
 pub(crate) struct FrameClock {
     last: Option<Instant>,
+    /// Whether the last frame asked for the next one at once. An idle window draws nothing
+    /// until input arrives, and that wait is no frame interval.
+    continuous: bool,
     /// Seconds between the last frames (a short window).
-    pub(crate) intervals_s: Vec<f64>,
+    intervals_s: Vec<f64>,
 }
 
 impl FrameClock {
     /// Seconds since the previous frame (0 for the first).
     fn tick(&mut self) -> f64 {
-        let now = Instant::now();
+        self.tick_at(Instant::now())
+    }
+
+    fn tick_at(&mut self, now: Instant) -> f64 {
         let dt = self.last.map_or(0.0, |last| (now - last).as_secs_f64());
         self.last = Some(now);
-        if dt > 0.0 {
+        if dt > 0.0 && self.continuous {
             self.intervals_s.push(dt);
             let excess = self.intervals_s.len().saturating_sub(60);
             self.intervals_s.drain(..excess);
@@ -82,7 +88,7 @@ pub struct ViewerApp {
     export_path: String,
     overwrite: bool,
     notice: Option<String>,
-    pub(crate) clock: FrameClock,
+    clock: FrameClock,
     script: Option<Script>,
 }
 
@@ -141,12 +147,13 @@ impl ViewerApp {
         for slot in [Slot::Main, Slot::Compare] {
             let wanted = self.settings.request(slot);
             if wanted != self.submitted[slot as usize] {
+                // An error belongs to the request that failed, not to the one now running.
+                self.errors[slot as usize] = None;
                 match &wanted {
                     Some(request) => self.generator.submit(slot, request.clone()),
                     None => {
                         self.generator.clear(slot);
                         self.shown[slot as usize] = None;
-                        self.errors[slot as usize] = None;
                     }
                 }
                 self.submitted[slot as usize] = wanted;
@@ -156,6 +163,10 @@ impl ViewerApp {
                     Ok(clip) => {
                         self.timeline
                             .set_clip(clip.motion().frame_count(), clip.motion().fps);
+                        if slot == Slot::Main && self.shown[0].is_none() {
+                            // The first motion plays; later ones keep the user's play/pause.
+                            self.timeline.play();
+                        }
                         self.shown[slot as usize] = Some(Shown {
                             clip,
                             latency_s: done.latency.as_secs_f64(),
@@ -314,6 +325,8 @@ impl ViewerApp {
                     && let Some(shape) = selector.load()
                 {
                     self.settings.object = shape;
+                    // The same path again is a reload: the file may have been fixed on disk.
+                    self.submitted = [None, None];
                 }
             });
         }
@@ -347,15 +360,23 @@ impl ViewerApp {
                 ui.add(egui::Slider::new(depth_m, -1.0..=0.0).text("depth m"));
             }
         }
+        let path = self.drawing.path.trajectory();
+        let reach_m = path.as_deref().map_or(0.0, macs::drawn_path_reach_m);
         ui.label(format!(
-            "{} points, {:.2} m",
+            "{} points, {:.2} m long, reaching {reach_m:.2} m",
             self.drawing.path.points().len(),
             self.drawing.path.length_m()
         ));
+        let refusal = path_refusal(reach_m);
+        if let Some(warning) = refusal.or_else(|| path_warning(reach_m)) {
+            ui.colored_label(Color32::from_rgb(230, 150, 40), warning);
+        }
         ui.horizontal(|ui| {
-            let path = self.drawing.path.trajectory();
             if ui
-                .add_enabled(path.is_some(), egui::Button::new("Time this path"))
+                .add_enabled(
+                    path.is_some() && refusal.is_none(),
+                    egui::Button::new("Time this path"),
+                )
                 .on_hover_text("the object follows the path with the timing of its mass")
                 .clicked()
             {
@@ -474,7 +495,7 @@ impl ViewerApp {
 
     fn timeline_panel(&mut self, ui: &mut Ui) {
         ui.horizontal(|ui| {
-            let label = if self.timeline.playing {
+            let label = if self.timeline.is_playing() {
                 "Pause"
             } else {
                 "Play"
@@ -677,7 +698,8 @@ impl eframe::App for ViewerApp {
         let busy = [Slot::Main, Slot::Compare]
             .iter()
             .any(|&slot| self.progress(slot) != Progress::Idle);
-        if self.timeline.playing || busy || self.script.is_some() {
+        self.clock.continuous = self.timeline.is_playing() || busy || self.script.is_some();
+        if self.clock.continuous {
             ui.ctx().request_repaint();
         }
     }
@@ -700,10 +722,66 @@ fn view_status(shown: bool, busy: bool, failed: bool) -> Option<&'static str> {
     }
 }
 
+/// Why the pipeline would refuse a drawn path of this reach (a stroke that crossed the
+/// horizon lands metres away), said before the user asks for it.
+fn path_refusal(reach_m: f64) -> Option<&'static str> {
+    (reach_m > macs::ACCEPTED_PATH_REACH_M)
+        .then_some("too far out for hands that stand in one place: clear it and draw nearer")
+}
+
+/// The pipeline's extrapolation warning for a path of this reach, in short.
+fn path_warning(reach_m: f64) -> Option<&'static str> {
+    (reach_m > macs::TRUSTED_PATH_REACH_M)
+        .then_some("wider than any training clip: the hands will extrapolate")
+}
+
 #[cfg(test)]
 #[allow(clippy::unwrap_used, clippy::expect_used)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_path_the_pipeline_would_refuse_is_flagged_before_it_is_timed() {
+        let stroke = |far_m: f64| vec![[0.0, 1.1, -0.4], [0.2, 1.1, -0.4], [far_m, 1.1, -0.4]];
+        let reach = |far_m| macs::drawn_path_reach_m(&stroke(far_m));
+        assert_eq!(
+            (path_refusal(reach(0.4)), path_warning(reach(0.4))),
+            (None, None)
+        );
+        assert!(path_refusal(reach(1.5)).is_none());
+        assert!(path_warning(reach(1.5)).is_some());
+        // A point past the horizon: the pipeline's own check agrees that it cannot be timed.
+        assert!(path_refusal(reach(40.0)).is_some());
+        let request = macs::Request {
+            trajectory: Some(stroke(40.0)),
+            ..Settings::default().request(Slot::Main).unwrap()
+        };
+        assert!(request.check().is_err());
+        let request = macs::Request {
+            trajectory: Some(stroke(1.5)),
+            ..request
+        };
+        assert!(request.check().is_ok());
+    }
+
+    #[test]
+    fn the_fps_readout_leaves_out_the_waits_of_an_idle_window() {
+        let start = Instant::now();
+        let at = |ms: u64| start + std::time::Duration::from_millis(ms);
+        let mut clock = FrameClock::default();
+        clock.tick_at(at(0));
+        assert_eq!(
+            clock.tick_at(at(5000)),
+            5.0,
+            "the playhead still sees the wait"
+        );
+        clock.continuous = true;
+        for frame in 1..=10 {
+            clock.tick_at(at(5000 + 20 * frame));
+        }
+        let fps = clock.fps().unwrap();
+        assert!((fps - 50.0).abs() < 1e-6, "{fps}");
+    }
 
     #[test]
     fn ndc_spans_the_rectangle_with_y_up() {

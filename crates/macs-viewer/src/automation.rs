@@ -116,7 +116,7 @@ impl ScreenshotPlan {
                 Err(error) => finish(&self.outcome, ctx, Err(error)),
                 Ok(false) => {}
                 Ok(true) => {
-                    app.timeline.playing = false;
+                    app.timeline.pause();
                     app.timeline.seek_frame(self.frame);
                     self.phase = Phase::Settling(3);
                 }
@@ -218,7 +218,7 @@ impl BenchmarkPlan {
             Err(error) => return finish(&self.outcome, ctx, Err(error)),
             Ok(ready) => ready,
         };
-        app.timeline.playing = true;
+        app.timeline.play();
         match self.changed_at {
             Some(changed) => {
                 if let Some(dt) = interval {

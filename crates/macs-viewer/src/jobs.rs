@@ -166,14 +166,27 @@ impl<T: Send + 'static> Generator<T> {
     }
 }
 
+/// How long dropping a [`Generator`] waits for its worker to stop. A synthesis stops at its
+/// next stage, which with the full DDPM sampler can be seconds away; closing the window must
+/// not hang that long, and a worker left running holds nothing that outlives the process.
+const SHUTDOWN_WAIT: Duration = Duration::from_millis(250);
+
 impl<T: Send + 'static> Drop for Generator<T> {
     fn drop(&mut self) {
         self.shared.lock().shutdown = true;
         self.shared.wake.notify_all();
-        if let Some(worker) = self.worker.take() {
-            // A panicked worker has nothing left to clean up.
-            let _ = worker.join();
+        let Some(worker) = self.worker.take() else {
+            return;
+        };
+        let start = Instant::now();
+        while !worker.is_finished() {
+            if start.elapsed() > SHUTDOWN_WAIT {
+                return; // detached: it stops at its next stage, or with the process
+            }
+            std::thread::sleep(Duration::from_millis(2));
         }
+        // A panicked worker has nothing left to clean up.
+        let _ = worker.join();
     }
 }
 
@@ -391,5 +404,18 @@ mod tests {
             0,
             "cancelled, not finished"
         );
+    }
+
+    #[test]
+    fn closing_does_not_wait_out_a_long_stage() {
+        // A stage of the full DDPM sampler can take seconds; the window closes at once.
+        let (mut generator, counts) = generator(5000);
+        generator.submit(Slot::Main, Request::new(1.0, Action::Hold));
+        wait_until_running(&generator, Slot::Main);
+        let start = Instant::now();
+        drop(generator);
+        let waited = start.elapsed();
+        assert!(waited < Duration::from_millis(2500), "{waited:?}");
+        assert_eq!(counts[1].load(Ordering::SeqCst), 0);
     }
 }

@@ -7,8 +7,10 @@ pub struct Timeline {
     time_s: f64,
     duration_s: f64,
     fps: f64,
-    /// Whether time advances.
-    pub playing: bool,
+    playing: bool,
+    /// Set when playback starts: the next [`Timeline::advance`] measures time spent paused
+    /// (an idle window draws no frames), which must not move the playhead.
+    resumed: bool,
     /// Playback rate, 1 = real time.
     pub speed: f64,
     /// Whether the end wraps to the start (otherwise playback pauses on the last frame).
@@ -26,6 +28,7 @@ impl Timeline {
             duration_s: last_frame_time(frames, fps),
             fps,
             playing: false,
+            resumed: false,
             speed: 1.0,
             looping: true,
         }
@@ -59,9 +62,39 @@ impl Timeline {
         (self.duration_s * self.fps).round() as usize + 1
     }
 
-    /// Moves the playhead by `dt_s` wall-clock seconds if playing.
+    /// Whether time advances.
+    pub fn is_playing(&self) -> bool {
+        self.playing
+    }
+
+    /// Starts playback (from the start when a non-looping clip stands at its end).
+    pub fn play(&mut self) {
+        if !self.playing && !self.looping && self.time_s >= self.duration_s {
+            self.time_s = 0.0;
+        }
+        self.resumed |= !self.playing;
+        self.playing = true;
+    }
+
+    /// Stops playback where it is.
+    pub fn pause(&mut self) {
+        self.playing = false;
+    }
+
+    /// Play ↔ pause.
+    pub fn toggle_play(&mut self) {
+        if self.playing {
+            self.pause();
+        } else {
+            self.play();
+        }
+    }
+
+    /// Moves the playhead by `dt_s` wall-clock seconds if playing, unless playback started
+    /// since the last call: then `dt_s` is time it spent paused.
     pub fn advance(&mut self, dt_s: f64) {
-        if !self.playing || !dt_s.is_finite() || dt_s <= 0.0 {
+        let resumed = std::mem::take(&mut self.resumed);
+        if !self.playing || resumed || !dt_s.is_finite() || dt_s <= 0.0 {
             return;
         }
         let t = self.time_s + dt_s * self.speed;
@@ -92,14 +125,6 @@ impl Timeline {
         let target = (self.frame() as i64 + frames).max(0);
         self.seek_frame(target as usize);
     }
-
-    /// Play ↔ pause; playing from the end of a non-looping clip restarts it.
-    pub fn toggle_play(&mut self) {
-        self.playing = !self.playing;
-        if self.playing && !self.looping && self.time_s >= self.duration_s {
-            self.time_s = 0.0;
-        }
-    }
 }
 
 fn last_frame_time(frames: usize, fps: f64) -> f64 {
@@ -115,6 +140,39 @@ mod tests {
         Timeline::new(120, 30.0)
     }
 
+    /// Starts playback as a key press does, then lets the frame that saw the press pass: its
+    /// time is the pause before it.
+    fn start(t: &mut Timeline) {
+        t.play();
+        t.advance(100.0);
+    }
+
+    #[test]
+    fn the_time_spent_paused_does_not_move_the_playhead() {
+        let mut t = clip();
+        t.seek_frame(30);
+        t.toggle_play();
+        t.advance(7.0);
+        assert_eq!(
+            t.frame(),
+            30,
+            "the first frame after play measured the pause"
+        );
+        t.advance(0.5);
+        assert_eq!(t.frame(), 45);
+        t.toggle_play();
+        t.advance(1.0);
+        assert_eq!(t.frame(), 45, "paused");
+
+        // At the end of a clip that does not loop, play restarts it, whatever the pause.
+        t.looping = false;
+        t.seek_frame(119);
+        t.toggle_play();
+        t.advance(10.0);
+        assert_eq!(t.frame(), 0);
+        assert!(t.is_playing());
+    }
+
     #[test]
     fn a_paused_timeline_does_not_move() {
         let mut t = clip();
@@ -125,7 +183,7 @@ mod tests {
     #[test]
     fn playing_advances_at_speed() {
         let mut t = clip();
-        t.playing = true;
+        start(&mut t);
         t.speed = 0.5;
         t.advance(1.0);
         assert!((t.time_s() - 0.5).abs() < 1e-12);
@@ -136,17 +194,17 @@ mod tests {
     fn looping_wraps_and_non_looping_stops_on_the_last_frame() {
         let mut t = clip();
         assert!((t.duration_s() - 119.0 / 30.0).abs() < 1e-12);
-        t.playing = true;
+        start(&mut t);
         t.advance(t.duration_s() + 0.5);
         assert!((t.time_s() - 0.5).abs() < 1e-9, "{}", t.time_s());
-        assert!(t.playing);
+        assert!(t.is_playing());
 
         let mut t = clip();
         t.looping = false;
-        t.playing = true;
+        start(&mut t);
         t.advance(10.0);
         assert_eq!(t.frame(), 119);
-        assert!(!t.playing);
+        assert!(!t.is_playing());
         t.toggle_play();
         assert_eq!(t.frame(), 0, "play at the end restarts");
     }
@@ -183,7 +241,7 @@ mod tests {
     #[test]
     fn a_one_frame_clip_never_advances() {
         let mut t = Timeline::new(1, 30.0);
-        t.playing = true;
+        start(&mut t);
         t.advance(1.0);
         assert_eq!(t.frame(), 0);
         assert!(t.time_s().is_finite());
