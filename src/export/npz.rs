@@ -4,7 +4,7 @@
 use std::io::Cursor;
 use std::path::Path;
 
-use macs_core::data::{Npy, encode_npz};
+use macs_core::data::{Npy, check_declared_sizes, encode_npz};
 use macs_core::export::write_atomic;
 use macs_core::hand::{DOF_COUNT, KEYPOINT_COUNT};
 use ndarray::{ArrayD, IxDyn, arr0};
@@ -111,9 +111,11 @@ impl MotionRecord {
     ///
     /// # Errors
     ///
-    /// [`PipelineError::Format`] for a missing or ill-shaped member, another version, or
-    /// arrays [`MotionRecord::check`] refuses.
+    /// [`PipelineError::Format`] for a missing or ill-shaped member, a member that declares
+    /// more data than the file holds, another version, or arrays [`MotionRecord::check`]
+    /// refuses.
     pub fn from_npz_bytes(bytes: &[u8]) -> Result<Self, PipelineError> {
+        check_declared_sizes(bytes).map_err(format_error)?;
         let mut npz = NpzReader::new(Cursor::new(bytes)).map_err(format_error)?;
         let mut read =
             |name: &str| -> Result<ArrayD<f32>, PipelineError> { member(&mut npz, name) };
@@ -242,7 +244,10 @@ fn split_rows<R>(
     stride: usize,
     row: impl Fn(&[f32]) -> R,
 ) -> Result<Vec<R>, PipelineError> {
-    if array.len() != n * stride * width {
+    if n.checked_mul(stride)
+        .and_then(|rows| rows.checked_mul(width))
+        != Some(array.len())
+    {
         return Err(format_error(format!(
             "an array of shape {:?} does not hold {n} × {stride} rows of {width}",
             array.shape()
@@ -255,4 +260,25 @@ fn split_rows<R>(
             row(&values[start..start + width])
         })
         .collect())
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn empty_arrays_of_absurd_length_are_refused_not_split() {
+        // Zero values, so no size check on the file can see them, but 2⁶² rows: the row count
+        // times the width overflowed, and wrapped past the length check in release builds.
+        let object = ArrayD::<f32>::zeros(IxDyn(&[1 << 62, 0]));
+        let error = flat_rows(&object, 4, <[f32]>::to_vec).unwrap_err();
+        assert!(matches!(error, PipelineError::Format { .. }), "{error}");
+        let hands = ArrayD::<f32>::zeros(IxDyn(&[1 << 61, 2, 0]));
+        assert!(rows(&hands, 0, Some(4), <[f32]>::to_vec).is_err());
+        // What the arrays do hold still splits.
+        let object = ArrayD::from_shape_vec(IxDyn(&[2, 3]), (0..6).map(|v| v as f32).collect());
+        let split = flat_rows(&object.unwrap(), 3, <[f32]>::to_vec).unwrap();
+        assert_eq!(split, [vec![0.0, 1.0, 2.0], vec![3.0, 4.0, 5.0]]);
+    }
 }

@@ -12,6 +12,7 @@ pub mod bvh;
 pub mod data;
 pub mod diffusion;
 pub mod export;
+mod gltf_guard;
 pub mod hand;
 pub mod mesh;
 pub mod metrics;

@@ -30,6 +30,7 @@ pub use error::DataError;
 pub use manifest::{
     ClipEntry, MANIFEST_FILE, MANIFEST_FORMAT, MANIFEST_VERSION, Manifest, Split, SubjectEntry,
 };
+pub use npz_header::check_declared_sizes;
 pub use npz_write::{FORMAT_VERSION, Npy, encode_npz};
 
 /// Frames per second of the procedural dataset.

@@ -9,11 +9,16 @@ use ndarray_npy::npy::header::Header;
 use super::error::DataError;
 
 /// Refuses archives in which an array header declares more elements than the file has bytes,
-/// or a header longer than the rest of the file.
+/// or a header longer than the rest of the file. Every reader of untrusted NPZ bytes runs it
+/// before `ndarray_npy::NpzReader` sees them.
 ///
-/// Members are stored uncompressed, so every header appears verbatim in the bytes, and each
-/// element of a genuine array takes at least one byte of them.
-pub(crate) fn check_declared_sizes(bytes: &[u8]) -> Result<(), DataError> {
+/// This build reads stored (uncompressed) members only, so every header appears verbatim in
+/// the bytes, and each element of a genuine array takes at least one byte of them.
+///
+/// # Errors
+///
+/// [`DataError::Oversized`], naming the declared shape or header length.
+pub fn check_declared_sizes(bytes: &[u8]) -> Result<(), DataError> {
     const MAGIC: &[u8] = b"\x93NUMPY";
     let oversized = |declared: String| DataError::Oversized {
         declared,

@@ -262,6 +262,12 @@ pub enum PoseError {
         /// What was given.
         got: usize,
     },
+    /// An angle index past the last degree of freedom.
+    #[error("a hand pose has {DOF_COUNT} angles, so there is no angle {index}")]
+    NoSuchAngle {
+        /// The index given.
+        index: usize,
+    },
     /// An angle is NaN or infinite.
     #[error("angle {name} is not finite ({value})")]
     NonFinite {
@@ -287,9 +293,19 @@ pub enum PoseError {
 /// The 23 joint angles of one hand in radians, always within the joint limits.
 ///
 /// A fixed-size array rather than a slice: every hand of the model has the same degrees of
-/// freedom, so a pose of the wrong length cannot be built.
+/// freedom, so a pose of the wrong length cannot be built. Read from a file, it is checked as
+/// [`HandPose::new`] checks it.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(try_from = "[f64; DOF_COUNT]")]
 pub struct HandPose([f64; DOF_COUNT]);
+
+impl TryFrom<[f64; DOF_COUNT]> for HandPose {
+    type Error = PoseError;
+
+    fn try_from(angles_rad: [f64; DOF_COUNT]) -> Result<Self, PoseError> {
+        Self::new(angles_rad)
+    }
+}
 
 impl HandPose {
     /// The rest pose (all angles zero).
@@ -329,13 +345,18 @@ impl HandPose {
     }
 
     /// Angle `i` in radians.
+    ///
+    /// # Panics
+    ///
+    /// If `i` ≥ [`DOF_COUNT`], as indexing [`HandPose::angles`] would.
     pub fn angle(&self, i: usize) -> f64 {
         self.0[i]
     }
 
-    /// Sets angle `i`, refusing non-finite values and values outside the limits.
+    /// Sets angle `i`, refusing an index past [`DOF_COUNT`], non-finite values and values
+    /// outside the limits.
     pub fn set_angle(&mut self, i: usize, angle_rad: f64) -> Result<(), PoseError> {
-        let dof = &DOFS[i];
+        let dof = DOFS.get(i).ok_or(PoseError::NoSuchAngle { index: i })?;
         if !angle_rad.is_finite() {
             return Err(PoseError::NonFinite {
                 name: dof.name,
@@ -355,6 +376,10 @@ impl HandPose {
     }
 
     /// Sets angle `i`, clamped into its limits (a non-finite value leaves it unchanged).
+    ///
+    /// # Panics
+    ///
+    /// If `i` ≥ [`DOF_COUNT`].
     pub fn set_angle_clamped(&mut self, i: usize, angle_rad: f64) {
         if angle_rad.is_finite() {
             self.0[i] = angle_rad.clamp(DOFS[i].min_rad, DOFS[i].max_rad);
@@ -465,6 +490,23 @@ mod tests {
         for preset in [HandPose::fist(), HandPose::pinch()] {
             assert!(HandPose::new(*preset.angles()).is_ok());
         }
+        assert_eq!(
+            pose.set_angle(DOF_COUNT, 0.0),
+            Err(PoseError::NoSuchAngle { index: DOF_COUNT })
+        );
+    }
+
+    #[test]
+    fn a_pose_read_from_a_file_keeps_its_limits() {
+        let pose = HandPose::fist();
+        let json = serde_json::to_string(&pose).unwrap();
+        assert_eq!(serde_json::from_str::<HandPose>(&json).unwrap(), pose);
+        let i = HandPose::index_of("index_pip_flexion").unwrap();
+        let mut angles = *pose.angles();
+        angles[i] = 3.0;
+        let error =
+            serde_json::from_str::<HandPose>(&serde_json::to_string(&angles).unwrap()).unwrap_err();
+        assert!(error.to_string().contains("index_pip_flexion"), "{error}");
     }
 
     #[test]

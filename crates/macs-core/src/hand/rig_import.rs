@@ -26,6 +26,7 @@ use super::model::{HandTemplate, TemplateError};
 use super::side::Side;
 use super::skeleton::{Finger, JOINT_COUNT, Joint};
 use super::skin::{Influence, MAX_INFLUENCES, SkinError, SkinWeights};
+use crate::gltf_guard::missing_position_accessor;
 use crate::mesh::{MeshError, TriMesh};
 
 /// Hand lengths (wrist to middle fingertip) accepted as a human-scale hand, in metres. glTF is
@@ -298,6 +299,9 @@ fn parse_document(bytes: &[u8]) -> Result<(gltf::Document, Option<&[u8]>), RigIm
         gltf::json::deserialize::from_slice(json).map_err(|e| RigImportError::InvalidGltf {
             reason: format!("JSON: {e}"),
         })?;
+    if let Some(reason) = missing_position_accessor(&root) {
+        return Err(RigImportError::InvalidGltf { reason });
+    }
     let document = gltf::Document::from_json(root).map_err(|e| RigImportError::InvalidGltf {
         reason: e.to_string(),
     })?;
@@ -1935,5 +1939,14 @@ mod tests {
             right_from_slice(dangling),
             Err(RigImportError::InvalidGltf { .. })
         ));
+        // The `gltf` crate's validation indexed the missing accessor and panicked.
+        let no_accessor =
+            br#"{"asset":{"version":"2.0"},"meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}]}"#;
+        match right_from_slice(no_accessor) {
+            Err(RigImportError::InvalidGltf { reason }) => {
+                assert!(reason.contains("POSITION is accessor 0"), "{reason}");
+            }
+            other => panic!("{other:?}"),
+        }
     }
 }

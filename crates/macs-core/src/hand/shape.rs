@@ -34,13 +34,32 @@ pub enum ShapeError {
     },
 }
 
-/// Hand shape as factors of the canonical hand (1.0 = canonical).
+/// Hand shape as factors of the canonical hand (1.0 = canonical). Read from a file, the
+/// factors are checked as [`HandShape::new`] checks them.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(try_from = "ShapeFactors")]
 pub struct HandShape {
     size: f64,
     palm_width: f64,
     finger_length: f64,
     finger_thickness: f64,
+}
+
+/// A [`HandShape`]'s fields as a file holds them, before their ranges are checked.
+#[derive(serde::Deserialize)]
+struct ShapeFactors {
+    size: f64,
+    palm_width: f64,
+    finger_length: f64,
+    finger_thickness: f64,
+}
+
+impl TryFrom<ShapeFactors> for HandShape {
+    type Error = ShapeError;
+
+    fn try_from(f: ShapeFactors) -> Result<Self, ShapeError> {
+        Self::new(f.size, f.palm_width, f.finger_length, f.finger_thickness)
+    }
 }
 
 const NAMES: [&str; SHAPE_COUNT] = ["size", "palm_width", "finger_length", "finger_thickness"];
@@ -171,6 +190,18 @@ fn is_phalanx_segment(joint: Joint) -> bool {
 #[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_shape_read_from_a_file_is_checked_like_a_new_one() {
+        let shape = HandShape::new(1.1, 0.9, 1.2, 1.0).unwrap();
+        let json = serde_json::to_string(&shape).unwrap();
+        assert_eq!(serde_json::from_str::<HandShape>(&json).unwrap(), shape);
+        // A negative size mirrors the hand through its wrist, inside out.
+        let mirrored = json.replace("\"size\":1.1", "\"size\":-1.0");
+        assert_ne!(mirrored, json);
+        let error = serde_json::from_str::<HandShape>(&mirrored).unwrap_err();
+        assert!(error.to_string().contains("size = -1"), "{error}");
+    }
 
     #[test]
     fn canonical_shape_changes_nothing() {

@@ -409,6 +409,7 @@ mod gltf_file {
     use gltf::{Accessor, Document, Gltf};
 
     use super::{LoadError, MeshFormat, check_size};
+    use crate::gltf_guard::missing_position_accessor;
 
     fn parse_error(message: impl Into<String>) -> LoadError {
         LoadError::Parse {
@@ -470,32 +471,15 @@ mod gltf_file {
         Ok((out.positions, out.triangles))
     }
 
-    /// Checks that every primitive's POSITION accessor exists. The `gltf` crate's validation
-    /// indexes the accessor list with it unchecked and panics on a file whose primitive names
-    /// an accessor that is not there (found by the `gltf` fuzz target), so this runs first, on
-    /// the unvalidated document.
+    /// Refuses what would panic the `gltf` crate's validation, on the unvalidated document.
     fn check_position_accessors(bytes: &[u8]) -> Result<(), LoadError> {
         let Ok(unchecked) = Gltf::from_slice_without_validation(bytes) else {
             return Ok(()); // the validating parse reports why
         };
-        let root = unchecked.document.as_json();
-        let accessors = root.accessors.len();
-        let positions =
-            gltf::json::validation::Checked::Valid(gltf::json::mesh::Semantic::Positions);
-        for (m, mesh) in root.meshes.iter().enumerate() {
-            for (p, primitive) in mesh.primitives.iter().enumerate() {
-                if let Some(index) = primitive.attributes.get(&positions)
-                    && index.value() >= accessors
-                {
-                    return Err(parse_error(format!(
-                        "mesh {m} primitive {p}: POSITION is accessor {}, but the file has \
-                         {accessors} accessors",
-                        index.value()
-                    )));
-                }
-            }
+        match missing_position_accessor(unchecked.document.as_json()) {
+            Some(reason) => Err(parse_error(reason)),
+            None => Ok(()),
         }
-        Ok(())
     }
 
     /// Checks the GLB header and JSON chunk header against the byte count, which the `gltf`

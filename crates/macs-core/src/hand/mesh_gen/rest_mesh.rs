@@ -20,6 +20,11 @@ use crate::mesh::{MeshError, TriMesh};
 const SPACING_PER_LENGTH: DVec3 = DVec3::new(0.036, 0.036, 0.036);
 /// Empty samples around the hand's box, in grid spacings, so that the boundary is outside.
 const MARGIN_CELLS: f64 = 2.0;
+/// The most grid samples a build may take: about 60 times the canonical hand's 16 000. The
+/// spacing follows the wrist-to-middle-tip length, so a joint radius or position out of all
+/// proportion to it (a 10 m radius, a fingertip on the wrist) would otherwise ask for
+/// terabytes and abort on the allocation.
+const MAX_GRID_SAMPLES: f64 = 1.0e6;
 /// Tangential smoothing passes after the first projection onto the surface.
 const RELAX_PASSES: usize = 3;
 /// How far each smoothing pass moves a vertex towards its neighbours' centroid.
@@ -129,7 +134,8 @@ pub fn try_build_rest_mesh(anatomy: &Anatomy) -> Result<TriMesh, RestMeshError> 
     let spacing_m = SPACING_PER_LENGTH * hand_length_m(anatomy);
     let mut last_error = None;
     for shift in GRID_SHIFTS {
-        match mesh_on_grid(&sdf, spacing_m, DVec3::from(shift)) {
+        let grid = grid(&sdf, spacing_m, DVec3::from(shift))?;
+        match mesh_on_grid(&sdf, &grid) {
             Ok(mesh) if is_sound(&mesh) => return Ok(mesh),
             Ok(_) => {}
             Err(error) => last_error = Some(error),
@@ -143,21 +149,38 @@ pub fn try_build_rest_mesh(anatomy: &Anatomy) -> Result<TriMesh, RestMeshError> 
     })
 }
 
-/// One attempt: the mesh on the grid shifted by `shift` spacings, unchecked.
-fn mesh_on_grid(sdf: &HandSdf, spacing_m: DVec3, shift: DVec3) -> Result<TriMesh, MeshError> {
-    // The scale of the surface's details: the finest spacing.
-    let cell_m = spacing_m.min_element();
+/// The grid around the hand at `spacing_m`, shifted by `shift` spacings.
+fn grid(sdf: &HandSdf, spacing_m: DVec3, shift: DVec3) -> Result<Grid, RestMeshError> {
     let (lo, hi) = sdf.bounds();
     let origin = lo - (MARGIN_CELLS + shift) * spacing_m;
-    let extent = (hi - origin) / spacing_m + MARGIN_CELLS;
-    let dims = extent.to_array().map(|n| n.ceil() as usize + 1);
-    let grid = Grid {
+    let extent = ((hi - origin) / spacing_m + MARGIN_CELLS).ceil() + 1.0;
+    let samples = extent.element_product();
+    if samples.is_nan() || samples > MAX_GRID_SAMPLES {
+        return Err(RestMeshError::InvalidAnatomy {
+            reason: format!(
+                "the hand spans {:.0} × {:.0} × {:.0} grid cells of {:.2} mm, more than \
+                 {MAX_GRID_SAMPLES} in all: its joints or radii are out of proportion to its \
+                 wrist-to-middle-tip length",
+                extent.x,
+                extent.y,
+                extent.z,
+                1e3 * spacing_m.min_element()
+            ),
+        });
+    }
+    Ok(Grid {
         origin,
         spacing_m,
-        dims,
-    };
+        dims: extent.to_array().map(|n| n as usize),
+    })
+}
+
+/// One attempt: the mesh on `grid`, unchecked.
+fn mesh_on_grid(sdf: &HandSdf, grid: &Grid) -> Result<TriMesh, MeshError> {
+    // The scale of the surface's details: the finest spacing.
+    let cell_m = grid.spacing_m.min_element();
     let values = grid.sample(|p| sdf.distance(p));
-    let mut quads = extract(&grid, &values);
+    let mut quads = extract(grid, &values);
     relax(sdf, &mut quads, cell_m);
     let mut triangles = triangulate(sdf, &quads, cell_m);
     let mut positions = quads.positions;
@@ -569,6 +592,23 @@ mod tests {
         ));
         anatomy.radii[Joint::IndexFingerTip.index()] = f64::NAN;
         assert_eq!(&build_rest_mesh(&anatomy), &canonical().1);
+
+        // Finite and positive, but the grid spacing follows the hand's length: a 10 m wrist
+        // radius asked for some 3000³ samples, a fingertip a micrometre off the wrist 10¹⁹
+        // per axis, and the allocation aborted.
+        let mut huge = Anatomy::canonical();
+        huge.radii[Joint::Wrist.index()] = 10.0;
+        let mut collapsed = Anatomy::canonical();
+        collapsed.joints[Joint::MiddleFingerTip.index()] =
+            collapsed.joints[Joint::Wrist.index()] + DVec3::new(1e-12, 0.0, 0.0);
+        for anatomy in [huge, collapsed] {
+            match try_build_rest_mesh(&anatomy) {
+                Err(RestMeshError::InvalidAnatomy { reason }) => {
+                    assert!(reason.contains("grid cells"), "{reason}");
+                }
+                other => panic!("{other:?}"),
+            }
+        }
     }
 
     #[test]
@@ -653,7 +693,12 @@ mod tests {
         let spacing_m = SPACING_PER_LENGTH * hand_length_m(anatomy);
         let sound = GRID_SHIFTS
             .iter()
-            .filter(|&&shift| is_sound(&mesh_on_grid(&sdf, spacing_m, DVec3::from(shift)).unwrap()))
+            .filter(|&&shift| {
+                let grid = grid(&sdf, spacing_m, DVec3::from(shift)).unwrap();
+                let samples = grid.dims.iter().product::<usize>() as f64;
+                assert!(samples < MAX_GRID_SAMPLES / 50.0, "{:?}", grid.dims);
+                is_sound(&mesh_on_grid(&sdf, &grid).unwrap())
+            })
             .count();
         assert!(
             sound >= GRID_SHIFTS.len() - 1,
