@@ -27,11 +27,29 @@ pub(crate) struct Shown {
     pub(crate) latency_s: f64,
 }
 
-/// Draw mode's state.
+/// Draw mode's state. Both planes keep their place, so switching between them and back
+/// returns to the height or depth the user set.
 pub(crate) struct Drawing {
     pub(crate) active: bool,
-    pub(crate) plane: DrawPlane,
+    horizontal: bool,
+    height_m: f32,
+    depth_m: f32,
     pub(crate) path: PathDrawing,
+}
+
+impl Drawing {
+    /// The plane strokes land on.
+    fn plane(&self) -> DrawPlane {
+        if self.horizontal {
+            DrawPlane::Horizontal {
+                height_m: self.height_m,
+            }
+        } else {
+            DrawPlane::Frontal {
+                depth_m: self.depth_m,
+            }
+        }
+    }
 }
 
 /// Recent frame intervals, for the fps readout.
@@ -126,7 +144,9 @@ impl ViewerApp {
             overlays: Overlays::default(),
             drawing: Drawing {
                 active: false,
-                plane: DrawPlane::Horizontal { height_m: 1.1 },
+                horizontal: true,
+                height_m: 1.1,
+                depth_m: -0.4,
                 path: PathDrawing::default(),
             },
             export_path: "motion.glb".into(),
@@ -338,27 +358,15 @@ impl ViewerApp {
             return;
         }
         ui.label("Drag in the view to draw; right-drag orbits.");
+        let drawing = &mut self.drawing;
         ui.horizontal(|ui| {
-            let plane = &mut self.drawing.plane;
-            let (mut horizontal, height, depth) = match *plane {
-                DrawPlane::Horizontal { height_m } => (true, height_m, -0.4),
-                DrawPlane::Frontal { depth_m } => (false, 1.1, depth_m),
-            };
-            ui.radio_value(&mut horizontal, true, "horizontal");
-            ui.radio_value(&mut horizontal, false, "facing you");
-            *plane = if horizontal {
-                DrawPlane::Horizontal { height_m: height }
-            } else {
-                DrawPlane::Frontal { depth_m: depth }
-            };
+            ui.radio_value(&mut drawing.horizontal, true, "horizontal");
+            ui.radio_value(&mut drawing.horizontal, false, "facing you");
         });
-        match &mut self.drawing.plane {
-            DrawPlane::Horizontal { height_m } => {
-                ui.add(egui::Slider::new(height_m, 0.5..=2.0).text("height m"));
-            }
-            DrawPlane::Frontal { depth_m } => {
-                ui.add(egui::Slider::new(depth_m, -1.0..=0.0).text("depth m"));
-            }
+        if drawing.horizontal {
+            ui.add(egui::Slider::new(&mut drawing.height_m, 0.5..=2.0).text("height m"));
+        } else {
+            ui.add(egui::Slider::new(&mut drawing.depth_m, -1.0..=0.0).text("depth m"));
         }
         let path = self.drawing.path.trajectory();
         let reach_m = path.as_deref().map_or(0.0, macs::drawn_path_reach_m);
@@ -628,7 +636,7 @@ impl ViewerApp {
             if let Some(pointer) = response.interact_pointer_pos() {
                 let ndc = to_ndc(pointer, rect);
                 let (origin, direction) = camera.ray(ndc, rect.width() / rect.height().max(1.0));
-                if let Some(point) = self.drawing.plane.intersect(origin, direction) {
+                if let Some(point) = self.drawing.plane().intersect(origin, direction) {
                     self.drawing.path.add(point);
                 }
             }
