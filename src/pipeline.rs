@@ -281,9 +281,11 @@ impl Pipeline {
     /// The last two stages alone: ConNet's contacts and the fit for object poses and both
     /// hands' keypoints that came from elsewhere (a baseline generator, a capture, another
     /// model), with `request` giving the mass, action and object. The poses and keypoints are
-    /// used as given (world frame, one entry per frame), so the paper's temporal smoothing,
-    /// which would move the poses, is not applied, whatever the object; the request's
-    /// trajectory and seed are not used.
+    /// used as given (world frame, one entry per frame, anywhere: ConNet is shown a track far
+    /// from the capture's workspace moved into it, see
+    /// [`ContactPredictor::predict`](macs_core::nets::ContactPredictor::predict)), so the
+    /// paper's temporal smoothing, which would move the poses, is not applied, whatever the
+    /// object; the request's trajectory and seed are not used.
     ///
     /// # Errors
     ///

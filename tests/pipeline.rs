@@ -8,6 +8,7 @@ use std::sync::{Mutex, OnceLock};
 use macs::core::action::Action;
 use macs::core::glam::DVec3;
 use macs::core::metrics::{PlausibilityTally, counts_for_touch};
+use macs::core::rotation::RigidTransform;
 use macs::fit::FitError;
 use macs::{Motion, Pipeline, PipelineError, Request, Stage};
 
@@ -119,6 +120,47 @@ fn completing_a_synthesis_from_its_own_poses_and_keypoints_gives_the_same_hands(
         matches!(error, PipelineError::MassOutOfRange { .. }),
         "{error}"
     );
+}
+
+#[test]
+fn a_motion_in_a_games_world_coordinates_gets_the_contacts_it_gets_near_the_capture() {
+    // A game completes its own physics track where its world has it: 20 m along x, 3 m down.
+    let request = Request::new(2.0, Action::Pass);
+    let motion = pipeline().synthesize(&request).unwrap();
+    let by = DVec3::new(20.0, -3.0, 5.0);
+    let poses = motion
+        .object_poses
+        .iter()
+        .map(|p| RigidTransform::new(p.rotation, p.translation + by))
+        .collect();
+    let keypoints = motion
+        .keypoints
+        .iter()
+        .map(|frame| frame.map(|hand| hand.map(|k| k + by)))
+        .collect();
+    let far = pipeline().complete(&request, poses, keypoints).unwrap();
+    // ConNet sees the far track at the edge of its workspace, not where the near one is, so
+    // the contacts differ a little: 90 % of the vertex-frames in contact are shared. Shown the
+    // track where it is, the network lost half of them (34 % shared).
+    let in_contact = |m: &Motion| -> Vec<bool> {
+        m.contacts
+            .iter()
+            .flatten()
+            .flatten()
+            .map(|&p| p > 0.5)
+            .collect()
+    };
+    let (near, far_contacts) = (in_contact(&motion), in_contact(&far));
+    let pairs = || near.iter().zip(&far_contacts);
+    let shared = pairs().filter(|(a, b)| **a && **b).count() as f64
+        / pairs().filter(|(a, b)| **a || **b).count() as f64;
+    assert!(shared > 0.8, "{shared}");
+    for (frame, (a, b)) in far.hands.iter().zip(&motion.hands).enumerate() {
+        for side in 0..2 {
+            let offset = a.vertices[side][0] - b.vertices[side][0];
+            assert!((offset - by).length() < 0.01, "frame {frame}: {offset}");
+        }
+    }
 }
 
 #[test]

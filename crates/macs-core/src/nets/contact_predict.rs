@@ -7,13 +7,19 @@ use super::traj_generate::request_conditions;
 use super::weights::{load_weights, parse_config};
 use super::{
     ConNet, ConNetConfig, FrameKeypoints, KEYPOINT_CHANNELS, MotionRequest, NetError,
-    frame_probabilities, trajectory_from_poses,
+    TrajDataStats, frame_probabilities, trajectory_from_poses,
 };
 use crate::hand::KEYPOINT_COUNT;
 use crate::rotation::RigidTransform;
 
 /// Per frame, the contact probability of every vertex, `[left, right]`.
 pub type FrameContacts = [Vec<f32>; 2];
+
+/// How far a track's centre may lie from the mean object position of ConNet's training
+/// frames, in their standard deviations per axis, before the network is shown the track
+/// moved. The centres of all 5592 clips of the default capture lie within 2.5 of them on
+/// every axis, so captured tracks, and generated ones like them, are shown as they are.
+pub const WORKSPACE_SIGMAS: f64 = 4.0;
 
 /// A trained ConNet and its config (input normalisation, vertex count).
 #[derive(Debug, Clone)]
@@ -51,7 +57,11 @@ impl ContactPredictor {
     ///
     /// The object is shown to the network as the training sphere in the track's pose (see
     /// [`trajectory_from_poses`]); the keypoints are taken relative to its centre, as in
-    /// training.
+    /// training. A track centred outside the box of [`WORKSPACE_SIGMAS`] around the capture's
+    /// mean object position (a game's world coordinates, say) is shown moved as a whole to the
+    /// nearest centre inside it: the network reads the object's position as well as the hands'
+    /// relative ones, and was trained only there, while contacts do not depend on where a
+    /// motion happens.
     ///
     /// # Errors
     ///
@@ -77,7 +87,12 @@ impl ContactPredictor {
         }
         let stats = &self.config.stats;
         let radius_m = f64::from(stats.trajectory.vertex_scale_m) * 3f64.sqrt();
-        let trajectory = trajectory_from_poses(tracks, radius_m, &stats.trajectory, device)?;
+        let shown: Vec<Vec<RigidTransform>> = tracks
+            .iter()
+            .map(|track| into_workspace(track, &stats.trajectory))
+            .collect();
+        let shown: Vec<&[RigidTransform]> = shown.iter().map(Vec::as_slice).collect();
+        let trajectory = trajectory_from_poses(&shown, radius_m, &stats.trajectory, device)?;
         let frames = trajectory.dims()[2];
         let mut values = Vec::with_capacity(requests.len() * KEYPOINT_CHANNELS * frames);
         for (index, (track, points)) in tracks.iter().zip(keypoints).enumerate() {
@@ -108,6 +123,21 @@ impl ContactPredictor {
         ); // [batch, 2V, frames]
         frame_probabilities(probabilities)
     }
+}
+
+/// `track` moved the least distance that puts its mean position inside the box of
+/// [`WORKSPACE_SIGMAS`] standard deviations around the training frames' mean (not at all when
+/// it is there already).
+fn into_workspace(track: &[RigidTransform], stats: &TrajDataStats) -> Vec<RigidTransform> {
+    let centre =
+        track.iter().map(|p| p.translation).sum::<glam::DVec3>() / track.len().max(1) as f64;
+    let mean = glam::DVec3::from(stats.translation_mean_m.map(f64::from));
+    let reach = WORKSPACE_SIGMAS * glam::DVec3::from(stats.translation_std_m.map(f64::from));
+    let shift = centre.clamp(mean - reach, mean + reach) - centre;
+    track
+        .iter()
+        .map(|p| RigidTransform::new(p.rotation, p.translation + shift))
+        .collect()
 }
 
 #[cfg(test)]
@@ -204,5 +234,65 @@ mod tests {
             .predict(&tracks, &points[..1], &requests, &device)
             .unwrap_err();
         assert!(matches!(error, NetError::ShapeMismatch { .. }));
+
+        // The same motions 20 m and 50 m away (a game's world coordinates): the network sees
+        // both at the edge of its workspace, so they get one answer, which is that of the
+        // motions moved to that edge.
+        let moved = |by: DVec3| -> Vec<Vec<FrameContacts>> {
+            let inputs: Vec<_> = inputs
+                .iter()
+                .map(|(poses, keypoints)| {
+                    let poses: Vec<RigidTransform> = poses
+                        .iter()
+                        .map(|p| RigidTransform::new(p.rotation, p.translation + by))
+                        .collect();
+                    let keypoints: Vec<FrameKeypoints> = keypoints
+                        .iter()
+                        .map(|f| f.map(|hand| hand.map(|k| k + by)))
+                        .collect();
+                    (poses, keypoints)
+                })
+                .collect();
+            let tracks: Vec<&[RigidTransform]> = inputs.iter().map(|(p, _)| p.as_slice()).collect();
+            let points: Vec<&[FrameKeypoints]> = inputs.iter().map(|(_, k)| k.as_slice()).collect();
+            predictor
+                .predict(&tracks, &points, &requests, &device)
+                .unwrap()
+        };
+        let far = moved(DVec3::new(20.0, 0.0, -3.0));
+        let farther = moved(DVec3::new(50.0, 0.0, -9.0));
+        let biggest_difference = |a: &[Vec<FrameContacts>], b: &[Vec<FrameContacts>]| {
+            let pairs = a.iter().flatten().zip(b.iter().flatten());
+            pairs
+                .flat_map(|(p, q)| (0..2).flat_map(move |s| p[s].iter().zip(&q[s])))
+                .map(|(x, y)| (x - y).abs())
+                .fold(0.0f32, f32::max)
+        };
+        assert!(biggest_difference(&far, &farther) < 1e-5);
+        assert!(
+            biggest_difference(&far, &got) > 1e-3,
+            "the shift changes what the network sees, so the test can tell"
+        );
+        let stats = &predictor.config().stats.trajectory;
+        for (track, _) in &inputs {
+            let edge = into_workspace(
+                &track
+                    .iter()
+                    .map(|p| {
+                        RigidTransform::new(p.rotation, p.translation + DVec3::new(20.0, 0.0, -3.0))
+                    })
+                    .collect::<Vec<_>>(),
+                stats,
+            );
+            let centre = edge.iter().map(|p| p.translation).sum::<DVec3>() / edge.len() as f64;
+            let x_edge = f64::from(stats.translation_mean_m[0])
+                + WORKSPACE_SIGMAS * f64::from(stats.translation_std_m[0]);
+            assert!((centre.x - x_edge).abs() < 1e-9, "{centre}");
+            assert_eq!(
+                into_workspace(track, stats),
+                *track,
+                "inside: shown as it is"
+            );
+        }
     }
 }

@@ -78,7 +78,7 @@ pub use contact_data::{
 };
 pub use contact_loss::{MAX_POSITIVE_WEIGHT, contact_bce, contact_positive_weight};
 pub use contact_net::{ConNet, ConNetConfig, frame_probabilities};
-pub use contact_predict::{ContactPredictor, FrameContacts};
+pub use contact_predict::{ContactPredictor, FrameContacts, WORKSPACE_SIGMAS};
 pub use contact_scores::{ContactScores, contact_scores};
 pub use contact_train::{ContactStepValues, ContactTraining, contact_train_step};
 pub use embedding::StepConditionEmbedding;
