@@ -387,22 +387,16 @@ mod tests {
     #[test]
     fn an_npz_member_declaring_more_than_the_file_holds_is_refused_before_it_is_read() {
         // The NPY reader allocates a member's declared size before reading it: without the
-        // check, this 2⁶⁰-row header aborts the process (no panic to catch).
+        // check, this 2³⁸-row header aborts the process asking for 3.3 TB (no panic to catch).
         let mut bytes = MotionRecord::of(&tiny_motion(3, 5)).to_npz_bytes().unwrap();
-        let at = bytes.windows(6).position(|w| w == b"(3, 3)").unwrap();
-        let end = at + bytes[at..].iter().position(|&b| b == b'\n').unwrap();
-        let header = String::from_utf8(bytes[at..end].to_vec()).unwrap();
-        let huge = header.replacen("(3, 3)", "(1152921504606846976, 3)", 1);
-        let huge = format!("{:<width$}", huge.trim_end(), width = end - at);
-        assert_eq!(
-            huge.len(),
-            end - at,
-            "not enough header padding for the test"
-        );
-        bytes[at..end].copy_from_slice(huge.as_bytes());
+        let at = bytes.windows(7).position(|w| w == b"(3, 3)}").unwrap();
+        // The longer shape takes 18 of the spaces that pad the header to its length.
+        let huge = b"(274877906944, 3)}";
+        assert!(bytes[at + 7..at + huge.len()].iter().all(|&b| b == b' '));
+        bytes[at..at + huge.len()].copy_from_slice(huge);
         let error = MotionRecord::from_npz_bytes(&bytes).unwrap_err();
         assert!(matches!(error, PipelineError::Format { .. }), "{error}");
-        assert!(error.to_string().contains("1152921504606846976"), "{error}");
+        assert!(error.to_string().contains("274877906944"), "{error}");
     }
 
     #[test]
