@@ -192,6 +192,14 @@ mod tests {
         (poses, keypoints)
     }
 
+    /// `track` moved by `by`.
+    fn translated(track: &[RigidTransform], by: DVec3) -> Vec<RigidTransform> {
+        track
+            .iter()
+            .map(|p| RigidTransform::new(p.rotation, p.translation + by))
+            .collect()
+    }
+
     #[test]
     fn world_inputs_give_what_the_training_batch_gives() {
         let device = Device::flex();
@@ -242,10 +250,7 @@ mod tests {
             let inputs: Vec<_> = inputs
                 .iter()
                 .map(|(poses, keypoints)| {
-                    let poses: Vec<RigidTransform> = poses
-                        .iter()
-                        .map(|p| RigidTransform::new(p.rotation, p.translation + by))
-                        .collect();
+                    let poses = translated(poses, by);
                     let keypoints: Vec<FrameKeypoints> = keypoints
                         .iter()
                         .map(|f| f.map(|hand| hand.map(|k| k + by)))
@@ -275,15 +280,7 @@ mod tests {
         );
         let stats = &predictor.config().stats.trajectory;
         for (track, _) in &inputs {
-            let edge = into_workspace(
-                &track
-                    .iter()
-                    .map(|p| {
-                        RigidTransform::new(p.rotation, p.translation + DVec3::new(20.0, 0.0, -3.0))
-                    })
-                    .collect::<Vec<_>>(),
-                stats,
-            );
+            let edge = into_workspace(&translated(track, DVec3::new(20.0, 0.0, -3.0)), stats);
             let centre = edge.iter().map(|p| p.translation).sum::<DVec3>() / edge.len() as f64;
             let x_edge = f64::from(stats.translation_mean_m[0])
                 + WORKSPACE_SIGMAS * f64::from(stats.translation_std_m[0]);
