@@ -1,14 +1,16 @@
 //! The 3D pass: a custom wgpu renderer that egui calls back into for each view rectangle
 //! (`egui_wgpu::Callback`), so the scene is depth-tested and lit inside an ordinary egui layout.
 
+use std::sync::Arc;
+
 use bytemuck::{Pod, Zeroable};
 use egui_wgpu::wgpu;
 use egui_wgpu::{CallbackResources, CallbackTrait, RenderState, ScreenDescriptor};
-use macs::core::glam::Vec3;
+use macs::core::glam::{Mat4, Vec3};
 use wgpu::util::DeviceExt as _;
 
 use crate::camera::OrbitCamera;
-use crate::scene::{Geometry, Vertex};
+use crate::scene::{Geometry, PlacedObject, Vertex};
 
 /// Depth bits of the window's framebuffer.
 pub const DEPTH_BITS: u8 = 24;
@@ -43,6 +45,7 @@ const GRID_HALF_M: f32 = 3.0;
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 struct Globals {
     view_proj: [[f32; 4]; 4],
+    object_model: [[f32; 4]; 4],
     eye: [f32; 4],
     light: [f32; 4],
     options: [f32; 4],
@@ -82,10 +85,45 @@ impl GrowingBuffer {
     }
 }
 
+/// An object's render mesh on the GPU, with the mesh it was uploaded from, which tells whether
+/// the next frame's is the same.
+struct ObjectBuffer {
+    mesh: Arc<[Vertex]>,
+    buffer: wgpu::Buffer,
+}
+
+impl ObjectBuffer {
+    /// Uploads `placed`'s mesh unless it is the one already here; keeps nothing for no object
+    /// (or an empty one, which wgpu cannot bind), so a view that stops drawing one (compare mode
+    /// turned off) frees its memory.
+    fn update(slot: &mut Option<Self>, device: &wgpu::Device, placed: Option<&PlacedObject>) {
+        let Some(placed) = placed.filter(|p| !p.mesh.is_empty()) else {
+            *slot = None;
+            return;
+        };
+        if slot
+            .as_ref()
+            .is_some_and(|uploaded| Arc::ptr_eq(&uploaded.mesh, &placed.mesh))
+        {
+            return;
+        }
+        let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("macs-viewer object"),
+            contents: bytemuck::cast_slice(&placed.mesh),
+            usage: wgpu::BufferUsages::VERTEX,
+        });
+        *slot = Some(Self {
+            mesh: Arc::clone(&placed.mesh),
+            buffer,
+        });
+    }
+}
+
 /// The buffers of one view (the main view, or the second of compare mode).
 struct ViewBuffers {
     uniform: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
+    object: Option<ObjectBuffer>,
     vertices: GrowingBuffer,
     indices: GrowingBuffer,
     lines: GrowingBuffer,
@@ -98,6 +136,7 @@ pub struct SceneRenderer {
     sky: wgpu::RenderPipeline,
     grid: wgpu::RenderPipeline,
     mesh: wgpu::RenderPipeline,
+    object: wgpu::RenderPipeline,
     lines: wgpu::RenderPipeline,
     overlay: wgpu::RenderPipeline,
     layout: wgpu::BindGroupLayout,
@@ -229,6 +268,10 @@ impl SceneRenderer {
                 ..opaque
             }),
             mesh: build(opaque),
+            object: build(PassKind {
+                vertex_entry: "vs_object",
+                ..opaque
+            }),
             lines: build(PassKind {
                 fragment_entry: "fs_unlit",
                 topology: wgpu::PrimitiveTopology::LineList,
@@ -266,6 +309,7 @@ impl SceneRenderer {
             self.views.push(ViewBuffers {
                 uniform,
                 bind_group,
+                object: None,
                 vertices: GrowingBuffer::new(device, vertex, "macs-viewer vertices"),
                 indices: GrowingBuffer::new(
                     device,
@@ -299,8 +343,10 @@ impl ViewFrame {
         geometry: Geometry,
         focus: Vec3,
     ) -> Self {
+        let object_model = geometry.object.as_ref().map_or(Mat4::IDENTITY, |o| o.model);
         let globals = Globals {
             view_proj: camera.view_projection(aspect).to_cols_array_2d(),
+            object_model: object_model.to_cols_array_2d(),
             eye: camera.eye().extend(1.0).to_array(),
             light: Vec3::new(-0.4, 0.9, -0.55)
                 .normalize()
@@ -354,6 +400,7 @@ impl CallbackTrait for ViewFrame {
         let buffers = renderer.view_buffers(device, self.view);
         queue.write_buffer(&buffers.uniform, 0, bytemuck::bytes_of(&globals));
         let g = &self.geometry;
+        ObjectBuffer::update(&mut buffers.object, device, g.object.as_ref());
         for (buffer, bytes) in [
             (&mut buffers.vertices, bytemuck::cast_slice(&g.vertices)),
             (&mut buffers.indices, bytemuck::cast_slice(&g.indices)),
@@ -390,6 +437,11 @@ impl CallbackTrait for ViewFrame {
             pass.set_vertex_buffer(0, buffers.vertices.buffer.slice(..));
             pass.set_index_buffer(buffers.indices.buffer.slice(..), wgpu::IndexFormat::Uint32);
             pass.draw_indexed(0..g.indices.len() as u32, 0, 0..1);
+        }
+        if let Some(object) = &buffers.object {
+            pass.set_pipeline(&renderer.object);
+            pass.set_vertex_buffer(0, object.buffer.slice(..));
+            pass.draw(0..object.mesh.len() as u32, 0..1);
         }
         for (pipeline, buffer, count) in [
             (&renderer.lines, &buffers.lines, g.lines.len()),

@@ -8,7 +8,7 @@ use std::sync::Arc;
 
 use bytemuck::{Pod, Zeroable};
 use macs::Motion;
-use macs::core::glam::{DVec3, Vec3};
+use macs::core::glam::{DVec3, Mat4, Vec3};
 use macs::core::hand::KEYPOINT_COUNT;
 use macs::core::mesh::TriMesh;
 use macs::core::metrics::keypoint_parents;
@@ -44,14 +44,30 @@ impl Vertex {
 /// Everything one view draws in one frame.
 #[derive(Debug, Clone, Default)]
 pub struct Geometry {
-    /// Shaded, depth-tested triangles (hands, object), indexed by `indices`.
+    /// Shaded, depth-tested triangles (the hands), indexed by `indices`.
     pub vertices: Vec<Vertex>,
     /// Triangle list into `vertices`.
     pub indices: Vec<u32>,
+    /// The object, drawn from its own frame.
+    pub object: Option<PlacedObject>,
     /// Depth-tested line segments, two vertices each (the object's path).
     pub lines: Vec<Vertex>,
     /// Line segments drawn over everything (skeleton, a path being drawn).
     pub overlay: Vec<Vertex>,
+}
+
+/// The object's render mesh and where it is this frame.
+///
+/// The mesh stays in the object's frame and is shared by every frame of a motion, so the
+/// renderer uploads it once per motion and moves it with `model`: a scanned object can have a
+/// million triangles, which as world-space vertices would be 120 MB to build and upload per
+/// frame and view.
+#[derive(Debug, Clone)]
+pub struct PlacedObject {
+    /// Un-indexed triangles in the object's frame, metres.
+    pub mesh: Arc<[Vertex]>,
+    /// Object frame to world: a rotation and a translation, so it also turns the normals.
+    pub model: Mat4,
 }
 
 /// Which overlays to draw.
@@ -119,17 +135,15 @@ pub struct ClipGeometry {
     hands: Vec<[HandFrame; 2]>,
     /// The object's render mesh in its own frame: un-indexed triangles, with hard edges kept
     /// hard (a box should look like a box) and round surfaces smooth.
-    object_positions: Vec<Vec3>,
-    object_normals: Vec<Vec3>,
+    object_mesh: Arc<[Vertex]>,
     skin: [f32; 4],
-    object: [f32; 4],
     /// See [`ClipGeometry::bounds`]; computed once, since every frame asks.
     bounds: (Vec3, f32),
 }
 
 /// The most object triangles the viewer draws. Un-indexed at 40 bytes a corner, a million fill
-/// 120 MB of vertices, which a buffer grown to the next power of two keeps inside the 256 MiB
-/// that wgpu's default limits allow; a larger scan would crash the renderer.
+/// 120 MB of vertices, inside the 256 MiB that wgpu's default limits allow one buffer; a larger
+/// scan would crash the renderer.
 pub const MAX_DRAWN_TRIANGLES: usize = 1_000_000;
 
 fn check_drawable(triangles: usize) -> Result<(), String> {
@@ -167,14 +181,12 @@ impl ClipGeometry {
                 })
             })
             .collect();
-        let (object_positions, object_normals) = render_mesh(motion.object.mesh());
+        let object_mesh = render_mesh(motion.object.mesh(), linear(OBJECT_SRGB)).into();
         Ok(Self {
             hands,
             hand_triangles: hand_triangles.map(<[_]>::to_vec),
-            object_positions,
-            object_normals,
+            object_mesh,
             skin: linear(SKIN_SRGB),
-            object: linear(OBJECT_SRGB),
             bounds: motion_bounds(&motion),
             motion,
         })
@@ -237,17 +249,13 @@ impl ClipGeometry {
         }
 
         let pose = self.motion.sample_at(time_s).object_pose;
-        let base = geometry.vertices.len() as u32;
-        for (p, n) in self.object_positions.iter().zip(&self.object_normals) {
-            let world = pose.transform_point(p.as_dvec3()).as_vec3();
-            let normal = pose.transform_vector(n.as_dvec3()).as_vec3();
-            geometry
-                .vertices
-                .push(Vertex::new(world, normal, self.object));
-        }
-        geometry
-            .indices
-            .extend(base..base + self.object_positions.len() as u32);
+        geometry.object = Some(PlacedObject {
+            mesh: Arc::clone(&self.object_mesh),
+            model: Mat4::from_rotation_translation(
+                pose.rotation.normalize().as_quat(),
+                to_f32(pose.translation),
+            ),
+        });
 
         if overlays.path {
             let path: Vec<Vec3> = self
@@ -314,31 +322,110 @@ fn polyline(lines: &mut Vec<Vertex>, points: &[Vec3], color: [f32; 4]) {
     }
 }
 
-/// Un-indexes `mesh` with one normal per corner: the smooth vertex normal where the surface is
-/// smooth, the face normal across creases ([`ShadingMesh`]).
-fn render_mesh(mesh: &TriMesh) -> (Vec<Vec3>, Vec<Vec3>) {
+/// Un-indexes `mesh` in `color` with one normal per corner: the smooth vertex normal where the
+/// surface is smooth, the face normal across creases ([`ShadingMesh`]).
+fn render_mesh(mesh: &TriMesh, color: [f32; 4]) -> Vec<Vertex> {
     let shading = ShadingMesh::of(mesh);
     let corners = shading.triangles.iter().flatten().map(|&v| v as usize);
     corners
-        .map(|v| (to_f32(shading.positions[v]), to_f32(shading.normals[v])))
-        .unzip()
+        .map(|v| {
+            Vertex::new(
+                to_f32(shading.positions[v]),
+                to_f32(shading.normals[v]),
+                color,
+            )
+        })
+        .collect()
 }
 
 #[cfg(test)]
 #[allow(clippy::unwrap_used, clippy::expect_used)]
 mod tests {
+    use macs::core::action::Action;
+    use macs::core::glam::DQuat;
+    use macs::core::hand::HandParams;
     use macs::core::object::Object;
+    use macs::core::rotation::RigidTransform;
+    use macs::fit::FittedFrame;
 
     use super::*;
+
+    /// Three frames of a box that turns and travels far from the origin (a game's world), with
+    /// empty hands.
+    fn travelling_box() -> Motion {
+        let object_poses: Vec<RigidTransform> = (0..3)
+            .map(|f| {
+                let f = f as f64;
+                RigidTransform::new(
+                    DQuat::from_rotation_y(0.7 * f) * DQuat::from_rotation_x(0.3 * f),
+                    DVec3::new(20.0 + 0.1 * f, 1.0, -3.0 - 0.2 * f),
+                )
+            })
+            .collect();
+        // Each frame's fit error is its number, so a lookup shows which frame it read.
+        let fitted = |f: usize| FittedFrame {
+            params: [HandParams::default(); 2],
+            vertices: [Vec::new(), Vec::new()],
+            diagnostics: [FrameDiagnostics {
+                keypoint_error_mm: f as f64,
+                max_penetration_mm: 0.1 * f as f64,
+                contact_distance_mm: 1.0,
+                iterations: 2,
+                converged: f > 0,
+                cost: 0.5,
+            }; 2],
+        };
+        Motion {
+            request: macs::Request::new(1.0, Action::Move),
+            fps: 30.0,
+            object: Object::cuboid(DVec3::new(0.1, 0.2, 0.3), 1.0).unwrap(),
+            keypoints: object_poses
+                .iter()
+                .map(|p| [[p.translation; KEYPOINT_COUNT]; 2])
+                .collect(),
+            contacts: vec![[Vec::new(), Vec::new()]; 3],
+            hands: (0..3).map(fitted).collect(),
+            object_poses,
+            warnings: Vec::new(),
+            timings: Default::default(),
+        }
+    }
+
+    #[test]
+    fn the_diagnostics_of_a_frame_past_the_end_are_the_last_frames() {
+        let clip = ClipGeometry::new(Arc::new(travelling_box()), [&[], &[]]).unwrap();
+        assert_eq!(clip.diagnostics(1)[0].keypoint_error_mm, 1.0);
+        assert_eq!(clip.diagnostics(99)[1].keypoint_error_mm, 2.0);
+    }
+
+    #[test]
+    fn the_object_is_placed_by_its_interpolated_pose_and_uploaded_once_per_motion() {
+        let clip = ClipGeometry::new(Arc::new(travelling_box()), [&[], &[]]).unwrap();
+        let first = clip.at(0.0, Overlays::default()).object.unwrap();
+        // Between frames 1 and 2, where the pose is interpolated.
+        let time_s = 1.4 / 30.0;
+        let placed = clip.at(time_s, Overlays::default()).object.unwrap();
+        assert!(Arc::ptr_eq(&first.mesh, &placed.mesh));
+        assert_ne!(first.model, placed.model);
+        let pose = clip.motion().sample_at(time_s).object_pose;
+        for corner in placed.mesh.iter() {
+            let (p, n) = (Vec3::from(corner.position), Vec3::from(corner.normal));
+            let world = pose.transform_point(p.as_dvec3()).as_vec3();
+            let normal = pose.transform_vector(n.as_dvec3()).as_vec3();
+            // f32 at 20 m resolves about 2 µm.
+            assert!(placed.model.transform_point3(p).distance(world) < 1e-5);
+            assert!(placed.model.transform_vector3(n).distance(normal) < 1e-5);
+        }
+    }
 
     #[test]
     fn an_object_too_large_for_one_vertex_buffer_is_refused_with_its_size() {
         assert!(check_drawable(MAX_DRAWN_TRIANGLES).is_ok());
         let error = check_drawable(MAX_DRAWN_TRIANGLES + 1).unwrap_err();
         assert!(error.contains("1000001 triangles"), "{error}");
-        // The cap's vertices, grown to a power of two, stay inside wgpu's default buffer limit.
+        // The cap's vertices stay inside wgpu's default buffer limit.
         let bytes = (MAX_DRAWN_TRIANGLES * 3 * std::mem::size_of::<Vertex>()) as u64;
-        assert!(bytes.next_power_of_two() <= egui_wgpu::wgpu::Limits::default().max_buffer_size);
+        assert!(bytes <= egui_wgpu::wgpu::Limits::default().max_buffer_size);
     }
 
     #[test]
@@ -351,19 +438,20 @@ mod tests {
 
     #[test]
     fn a_box_keeps_hard_edges_and_a_sphere_stays_smooth() {
+        let colour = linear(OBJECT_SRGB);
         let cube = Object::cuboid(DVec3::splat(0.1), 1.0).unwrap();
-        let (positions, normals) = render_mesh(cube.mesh());
-        assert_eq!(positions.len(), cube.mesh().triangles().len() * 3);
+        let corners = render_mesh(cube.mesh(), colour);
+        assert_eq!(corners.len(), cube.mesh().triangles().len() * 3);
         // Every corner of a box gets an axis-aligned normal.
-        for n in &normals {
-            let largest = n.abs().max_element();
-            assert!((largest - 1.0).abs() < 1e-5, "{n}");
+        for corner in &corners {
+            let largest = Vec3::from(corner.normal).abs().max_element();
+            assert!((largest - 1.0).abs() < 1e-5, "{corner:?}");
         }
         let sphere = Object::sphere(0.1, 1.0).unwrap();
-        let (positions, normals) = render_mesh(sphere.mesh());
         // On a sphere the smooth normal is the radial direction.
-        for (p, n) in positions.iter().zip(&normals) {
-            assert!(p.normalize().dot(*n) > 0.999, "{p} {n}");
+        for corner in render_mesh(sphere.mesh(), colour) {
+            let (p, n) = (Vec3::from(corner.position), Vec3::from(corner.normal));
+            assert!(p.normalize().dot(n) > 0.999, "{p} {n}");
         }
     }
 }

@@ -3,6 +3,9 @@
 
 struct Globals {
     view_proj: mat4x4<f32>,
+    // The object's frame to world (a rotation and a translation): its mesh stays on the GPU
+    // in its own frame for a whole motion.
+    object_model: mat4x4<f32>,
     eye: vec4<f32>,
     // Direction toward the key light (xyz).
     light: vec4<f32>,
@@ -31,6 +34,18 @@ fn vs_scene(v: VertexIn) -> VertexOut {
     out.clip = globals.view_proj * vec4<f32>(v.position, 1.0);
     out.world = v.position;
     out.normal = v.normal;
+    out.color = v.color;
+    return out;
+}
+
+@vertex
+fn vs_object(v: VertexIn) -> VertexOut {
+    let world = globals.object_model * vec4<f32>(v.position, 1.0);
+    var out: VertexOut;
+    out.clip = globals.view_proj * world;
+    out.world = world.xyz;
+    // A rigid motion turns normals as it turns directions.
+    out.normal = (globals.object_model * vec4<f32>(v.normal, 0.0)).xyz;
     out.color = v.color;
     return out;
 }
