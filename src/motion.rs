@@ -12,7 +12,7 @@ use macs_core::rotation::RigidTransform;
 use macs_fit::capture::touching;
 use macs_fit::{FittedFrame, FrameDiagnostics};
 
-use crate::Request;
+use crate::{PipelineError, Request};
 
 /// One synthesized clip: the object's motion, both hands fitted to it, and the intermediate
 /// results (keypoints, contact probabilities, fit diagnostics), with the request that made it.
@@ -163,6 +163,28 @@ impl Motion {
             }
         }
         Ok(counts)
+    }
+
+    /// Refuses a motion that cannot be played or exported: one without frames, with a number of
+    /// hand frames other than of object poses, or with a frame rate that is not finite and
+    /// positive. None comes from [`Pipeline`](crate::Pipeline); editing the public fields can
+    /// make any of them.
+    pub(crate) fn check_playable(&self) -> Result<(), PipelineError> {
+        let fail = |reason: String| Err(PipelineError::Export { reason });
+        let frames = self.frame_count();
+        if frames == 0 {
+            return fail("the motion has no frames".into());
+        }
+        if self.hands.len() != frames {
+            return fail(format!(
+                "{} hand frames for {frames} object poses",
+                self.hands.len()
+            ));
+        }
+        if !(self.fps.is_finite() && self.fps > 0.0) {
+            return fail(format!("the frame rate is {} fps", self.fps));
+        }
+        Ok(())
     }
 
     /// The state at `time_s` seconds (clamped into the clip), interpolated between the two

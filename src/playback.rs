@@ -21,25 +21,18 @@ pub struct Playback {
 impl Playback {
     /// The playback of a synthesized motion.
     ///
-    /// # Panics
+    /// # Errors
     ///
-    /// As [`Motion::sample_at`]: if the motion has no frames, fewer fitted hands than object
-    /// poses, or a frame rate that is not positive, none of which come from
-    /// [`Pipeline`](crate::Pipeline).
-    pub fn of(motion: &Motion) -> Self {
-        assert!(
-            motion.frame_count() > 0 && motion.hands.len() >= motion.frame_count(),
-            "a motion without frames, or with fewer hands than object poses"
-        );
-        assert!(
-            motion.fps > 0.0,
-            "a motion whose frame rate is not positive"
-        );
-        Self {
+    /// [`PipelineError::Export`] for a motion without frames, with a number of fitted hands
+    /// other than of object poses, or with a frame rate that is not finite and positive, none
+    /// of which come from [`Pipeline`](crate::Pipeline), only from editing its public fields.
+    pub fn of(motion: &Motion) -> Result<Self, PipelineError> {
+        motion.check_playable()?;
+        Ok(Self {
             fps: motion.fps,
             object_poses: motion.object_poses.clone(),
             hands: motion.hands.iter().map(|frame| frame.params).collect(),
-        }
+        })
     }
 
     /// The playback of a record read back from `.json` or `.npz`
@@ -157,12 +150,26 @@ mod tests {
     use crate::test_support::tiny_motion;
 
     #[test]
+    fn a_motion_edited_into_an_unplayable_state_is_refused_with_what_is_wrong() {
+        let refused = |edit: fn(&mut Motion), reason: &str| {
+            let mut motion = tiny_motion(4, 2);
+            edit(&mut motion);
+            let error = Playback::of(&motion).unwrap_err().to_string();
+            assert!(error.contains(reason), "{error}");
+        };
+        refused(|m| m.object_poses.clear(), "has no frames");
+        refused(|m| m.hands.truncate(3), "3 hand frames for 4 object poses");
+        refused(|m| m.fps = 0.0, "frame rate is 0 fps");
+        refused(|m| m.fps = f64::NAN, "frame rate is NaN fps");
+    }
+
+    #[test]
     fn a_clip_read_back_from_its_files_plays_as_the_motion_does() {
         let motion = tiny_motion(5, 2);
         let record = MotionRecord::of(&motion);
         let from_json = MotionRecord::from_json_bytes(&record.to_json_bytes().unwrap()).unwrap();
         let from_npz = MotionRecord::from_npz_bytes(&record.to_npz_bytes().unwrap()).unwrap();
-        let live = Playback::of(&motion);
+        let live = Playback::of(&motion).unwrap();
         assert_eq!(live.duration_s(), motion.duration_s());
         for read in [&from_json, &from_npz] {
             let baked = Playback::from_record(read).unwrap();

@@ -143,20 +143,8 @@ pub fn write_glb(
 /// Refuses what would make an invalid file (an empty or non-increasing clip, NaN in the JSON)
 /// or a wrong one (hands that are not the ones fitted), before anything is encoded.
 fn check(motion: &Motion, hand_models: &[HandModel; 2]) -> Result<(), PipelineError> {
+    motion.check_playable()?;
     let fail = |reason: String| Err(PipelineError::Export { reason });
-    let frames = motion.frame_count();
-    if frames == 0 {
-        return fail("the motion has no frames".into());
-    }
-    if motion.hands.len() != frames {
-        return fail(format!(
-            "{} hand frames for {frames} object poses",
-            motion.hands.len()
-        ));
-    }
-    if !(motion.fps.is_finite() && motion.fps > 0.0) {
-        return fail(format!("the frame rate is {} fps", motion.fps));
-    }
     let times = frame_times(motion);
     if let Some(k) = (1..times.len()).find(|&k| times[k] <= times[k - 1]) {
         return fail(format!(
