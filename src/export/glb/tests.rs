@@ -503,23 +503,26 @@ fn stored_data_keeps_the_rules_validators_check() {
 }
 
 #[test]
-fn the_left_hand_loads_back_as_a_rigged_hand() {
-    // The gltf crate parses and validates the whole document; the importer then reads the
-    // first skin, the left hand, and mirrors it into the model's right-hand frame.
+fn both_hands_load_back_as_rigged_hands() {
+    // The gltf crate parses and validates the whole document; the importer then takes the
+    // first skin of the side asked for (the left hand is skin 0, the right skin 1) and
+    // mirrors a left one into the model's right-hand frame.
     let bytes = motion_to_glb(&build_motion(2), hands()).unwrap();
-    let template = load_rigged_hand_from_slice(&bytes, Side::Left).unwrap();
     let procedural = HandTemplate::procedural();
-    assert_eq!(
-        template.mesh().positions().len(),
-        procedural.mesh().positions().len()
-    );
-    // The importer picks its own hand frame from the joints, so compare what no frame
-    // changes: the distances between all joints.
-    let (imported, original) = (&template.anatomy().joints, &procedural.anatomy().joints);
-    for a in 0..JOINT_COUNT {
-        for b in 0..a {
-            let gap = imported[a].distance(imported[b]) - original[a].distance(original[b]);
-            assert!(gap.abs() < 1e-5, "joints {a}, {b}: {gap}");
+    for side in Side::BOTH {
+        let template = load_rigged_hand_from_slice(&bytes, side).unwrap();
+        assert_eq!(
+            template.mesh().positions().len(),
+            procedural.mesh().positions().len()
+        );
+        // The importer picks its own hand frame from the joints, so compare what no frame
+        // changes: the distances between all joints.
+        let (imported, original) = (&template.anatomy().joints, &procedural.anatomy().joints);
+        for a in 0..JOINT_COUNT {
+            for b in 0..a {
+                let gap = imported[a].distance(imported[b]) - original[a].distance(original[b]);
+                assert!(gap.abs() < 1e-5, "{side:?} joints {a}, {b}: {gap}");
+            }
         }
     }
 }

@@ -1,11 +1,12 @@
 //! Rigged glTF hands: an artist's skinned hand whose bones carry the WebXR joint names, turned
 //! into a [`HandTemplate`] so that a game can pose its own hand art with the model.
 //!
-//! The importer reads the first skin of the file, finds its 25 WebXR joints by name
-//! ([`joint_from_rig_name`]), and takes the bind pose as the rest pose of the template: joint
-//! positions from the inverse bind matrices, vertices as stored in the skinned mesh (the glTF
-//! skinning rules ignore the transform of the skinned mesh's own node, so the vertices are
-//! already in the space the inverse bind matrices map from). Everything is then expressed in
+//! The importer reads the first skin of the file that makes a hand of the requested side (a
+//! file may hold both), finds its 25 WebXR joints by name ([`joint_from_rig_name`]), and takes
+//! the bind pose as the rest pose of the template: joint positions from the inverse bind
+//! matrices, vertices as stored in the skinned mesh (the glTF skinning rules ignore the
+//! transform of the skinned mesh's own node, so the vertices are already in the space the
+//! inverse bind matrices map from). Everything is then expressed in
 //! the model's right-hand frame (see [`crate::hand::Anatomy`]): a left rig is mirrored first,
 //! and the frame is anchored on the wrist, the middle knuckle and the index–pinky knuckle line,
 //! so that an imported hand flexes towards its own palm whatever its proportions.
@@ -280,8 +281,18 @@ struct RawRig {
 fn import(bytes: &[u8], folder: Option<&Path>, side: Side) -> Result<HandTemplate, RigImportError> {
     let (document, blob) = parse_document(bytes)?;
     let buffers = load_buffers(&document, blob, folder)?;
-    let rig = read_rig(&document, &buffers)?;
-    build_template(rig, side)
+    // A file may hold both hands, as a `macs generate` clip does: the hand is the first skin
+    // that builds one of the requested side, and the first skin's error stands when none does.
+    let mut first_error = None;
+    for skin in document.skins() {
+        match read_rig(&document, &skin, &buffers).and_then(|rig| build_template(rig, side)) {
+            Ok(template) => return Ok(template),
+            Err(error) => {
+                first_error.get_or_insert(error);
+            }
+        }
+    }
+    Err(first_error.unwrap_or(RigImportError::NoSkin))
 }
 
 /// Splits a `.glb` into its JSON and BIN chunks (or takes the bytes as glTF JSON) and parses
@@ -601,14 +612,17 @@ fn global_transform(locals: &[DMat4], parents: &[Option<usize>], node: usize) ->
     })
 }
 
-fn read_rig(document: &gltf::Document, buffers: &[Vec<u8>]) -> Result<RawRig, RigImportError> {
-    let skin = document.skins().next().ok_or(RigImportError::NoSkin)?;
+fn read_rig(
+    document: &gltf::Document,
+    skin: &gltf::Skin<'_>,
+    buffers: &[Vec<u8>],
+) -> Result<RawRig, RigImportError> {
     let skin_joints: Vec<gltf::Node<'_>> = skin.joints().collect();
     let joint_of_slot = map_skin_joints(&skin_joints)?;
     let parents = node_parents(document);
     let joints = bind_positions(
         document,
-        &skin,
+        skin,
         &skin_joints,
         &joint_of_slot,
         &parents,
@@ -1329,7 +1343,9 @@ mod tests {
         ] {
             let bytes = fixture_bytes(file);
             let (document, blob) = parse_document(&bytes).unwrap();
-            let rig = read_rig(&document, &load_buffers(&document, blob, None).unwrap()).unwrap();
+            let buffers = load_buffers(&document, blob, None).unwrap();
+            let skin = document.skins().next().unwrap();
+            let rig = read_rig(&document, &skin, &buffers).unwrap();
             let joints = rig.joints.map(|p| side.mirror_point(p));
             let frame = HandFrame::of(&joints).unwrap();
             let joints = joints.map(|p| frame.local(p));
