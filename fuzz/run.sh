@@ -1,5 +1,7 @@
 #!/usr/bin/env bash
-# Runs every fuzz target for a bounded time: ./fuzz/run.sh [seconds per target, default 60] [--merge].
+# Runs fuzz targets for a bounded time each:
+#     ./fuzz/run.sh [seconds per target, default 60] [--merge] [target ...]
+# with every target when none is named.
 # Needs the nightly toolchain; installs cargo-fuzz from crates.io when it is missing.
 # New corpus entries go to fuzz/target/corpus/; with --merge, those that reach code the
 # committed corpus (fuzz/corpus/) does not are then added to it (libFuzzer's -merge=1), to be
@@ -9,19 +11,24 @@ set -uo pipefail
 cd "$(dirname "$0")"
 seconds=60
 merge=0
+targets=()
 for arg in "$@"; do
     case "$arg" in
         --merge) merge=1 ;;
+        *[!0-9]*) targets+=("$arg") ;;
         *) seconds="$arg" ;;
     esac
 done
+[ "${#targets[@]}" -gt 0 ] || targets=(obj gltf trajectory dataset weights record rig)
 command -v cargo-fuzz >/dev/null || cargo install cargo-fuzz --locked
 failed=()
-for target in obj gltf trajectory dataset weights; do
+# libFuzzer cuts longer inputs to this; the rig seed (two skinned hands) is 165 kB.
+max_len() { [ "$1" = rig ] && echo 262144 || echo 65536; }
+for target in "${targets[@]}"; do
     work="target/corpus/$target"
     mkdir -p "$work" "regressions/$target"
     if ! cargo +nightly fuzz run "$target" "$work" "corpus/$target" -- \
-        -max_total_time="$seconds" -max_len=65536 -rss_limit_mb=4096 -timeout=30; then
+        -max_total_time="$seconds" -max_len="$(max_len "$target")" -rss_limit_mb=4096 -timeout=30; then
         failed+=("$target")
         for crash in artifacts/"$target"/*; do
             [ -f "$crash" ] && cp "$crash" "regressions/$target/"
@@ -29,9 +36,9 @@ for target in obj gltf trajectory dataset weights; do
     fi
 done
 if [ "$merge" = 1 ]; then
-    for target in obj gltf trajectory dataset weights; do
+    for target in "${targets[@]}"; do
         cargo +nightly fuzz run "$target" "corpus/$target" "target/corpus/$target" -- \
-            -merge=1 -max_len=65536 -rss_limit_mb=4096 -timeout=30
+            -merge=1 -max_len="$(max_len "$target")" -rss_limit_mb=4096 -timeout=30
     done
 fi
 if [ "${#failed[@]}" -gt 0 ]; then

@@ -11,18 +11,23 @@ use std::path::{Path, PathBuf};
 
 use macs::core::burn::tensor::Device;
 use macs::core::data::{Clip, Manifest};
+use macs::core::hand::Side;
+use macs::core::hand::rig_import::load_rigged_hand_from_slice;
 use macs::core::nets::TrajGenerator;
-use macs::{ObjectShape, PathFormat, parse_drawn_path};
+use macs::export::MotionRecord;
+use macs::{ObjectShape, PathFormat, Playback, parse_drawn_path};
 
 /// What a fuzz target does with one input.
 type Target = fn(&[u8]);
 
-const TARGETS: [(&str, Target); 5] = [
+const TARGETS: [(&str, Target); 7] = [
     ("obj", targets::obj),
     ("gltf", targets::gltf),
     ("trajectory", targets::trajectory),
     ("dataset", targets::dataset),
     ("weights", targets::weights),
+    ("record", targets::record),
+    ("rig", targets::rig),
 ];
 
 fn inputs(folder: &str, target: &str) -> Vec<PathBuf> {
@@ -85,4 +90,14 @@ fn the_seed_inputs_are_valid_so_fuzzing_starts_past_the_parsers() {
     let traj = seed("weights", "traj_config.bin");
     let device = Device::flex();
     TrajGenerator::load(&traj[1..], macs::weights::FILES[0].weights, &device).unwrap();
+    // The two record seeds hold the same clip, so each reaches as deep as the other.
+    let json = MotionRecord::from_json_bytes(&seed("record", "lift_3_frames.json")).unwrap();
+    let npz = MotionRecord::from_npz_bytes(&seed("record", "lift_3_frames.npz")).unwrap();
+    assert_eq!(json, npz);
+    assert_eq!(Playback::from_record(&json).unwrap().frame_count(), 3);
+    let rig = seed("rig", "hands.glb");
+    for side in Side::BOTH {
+        let template = load_rigged_hand_from_slice(&rig, side);
+        assert!(template.is_ok(), "{side:?}: {template:?}");
+    }
 }

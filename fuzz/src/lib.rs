@@ -8,13 +8,17 @@
 
 use std::io::Write as _;
 use std::path::PathBuf;
+use std::sync::Arc;
 
 use macs::core::burn::tensor::Device;
 use macs::core::data::{Clip, Manifest};
+use macs::core::hand::rig_import::load_rigged_hand_from_slice;
+use macs::core::hand::{HandModel, HandParams, HandPose, HandShape, Side};
 use macs::core::nets::{
     ContactPredictor, HandGenerator, RatioNet, TrajGenerator, path_length, resample_path,
 };
-use macs::{ObjectShape, PathFormat, parse_drawn_path};
+use macs::export::MotionRecord;
+use macs::{ObjectShape, PathFormat, Playback, parse_drawn_path};
 
 /// An OBJ mesh as a user's object: loaded, checked closed and hand-sized, built (BVH, mass
 /// properties).
@@ -64,6 +68,43 @@ pub fn dataset(data: &[u8]) {
         let _ = clip.to_npz_bytes();
     }
     let _ = Manifest::from_json(data);
+}
+
+/// A clip baked by `macs generate`, as a game reads it back: the same bytes as JSON and as NPZ,
+/// each played at its ends and middle, then written again.
+pub fn record(data: &[u8]) {
+    for read in [
+        MotionRecord::from_json_bytes(data),
+        MotionRecord::from_npz_bytes(data),
+    ] {
+        let Ok(record) = read else {
+            continue;
+        };
+        if let Ok(playback) = Playback::from_record(&record) {
+            for time_s in [0.0, 0.5 * playback.duration_s(), f64::INFINITY] {
+                let _ = playback.sample_at(time_s);
+            }
+        }
+        let _ = record.to_json_bytes();
+        let _ = record.to_npz_bytes();
+    }
+}
+
+/// A rigged hand (`.glb`, or `.gltf` with embedded buffers) as a user's hand model, taken as
+/// either side: imported, built into a model and posed as a fist.
+pub fn rig(data: &[u8]) {
+    for side in Side::BOTH {
+        let Ok(template) = load_rigged_hand_from_slice(data, side) else {
+            continue;
+        };
+        if let Ok(hand) = HandModel::new(Arc::new(template), side, HandShape::CANONICAL) {
+            let fist = HandParams {
+                pose: HandPose::fist(),
+                ..HandParams::default()
+            };
+            let _ = hand.pose(&fist).vertices();
+        }
+    }
 }
 
 /// Network files: the first byte picks a network and whether the bytes are its config or its
