@@ -6,10 +6,10 @@
 //! the bind pose as the rest pose of the template: joint positions from the inverse bind
 //! matrices, vertices as stored in the skinned mesh (the glTF skinning rules ignore the
 //! transform of the skinned mesh's own node, so the vertices are already in the space the
-//! inverse bind matrices map from). Everything is then expressed in
-//! the model's right-hand frame (see [`crate::hand::Anatomy`]): a left rig is mirrored first,
-//! and the frame is anchored on the wrist, the middle knuckle and the index–pinky knuckle line,
-//! so that an imported hand flexes towards its own palm whatever its proportions.
+//! inverse bind matrices map from). Everything is then expressed in the model's right-hand
+//! frame (see [`crate::hand::Anatomy`]): a left rig is mirrored first, and the frame is
+//! anchored on the wrist, the middle knuckle and the index–pinky knuckle line, so that an
+//! imported hand flexes towards its own palm whatever its proportions.
 //!
 //! Skinning weights keep the rig's artistry: weight on a tip joint (tips carry no bone in the
 //! model) goes to the bone that ends there, weight on extra bones goes to their nearest WebXR
