@@ -153,7 +153,6 @@ for m in kept_meshes:
         primitive["attributes"] = {k: accessor_map[v] for k, v in primitive["attributes"].items()}
         if "indices" in primitive:
             primitive["indices"] = accessor_map[primitive["indices"]]
-        primitive.pop("material", None)
     mesh_map[m] = len(meshes)
     meshes.append(mesh)
 for node in document["nodes"]:
@@ -163,7 +162,6 @@ for skin in document.get("skins", []):
     skin["inverseBindMatrices"] = accessor_map[skin["inverseBindMatrices"]]
 document.update(accessors=accessors, bufferViews=views, meshes=meshes,
                 buffers=[{"byteLength": len(blob)}])
-document.pop("materials", None)
 text = json.dumps(document, separators=(",", ":")).encode()
 text += b" " * (-len(text) % 4)
 body = struct.pack("<II", len(text), 0x4E4F534A) + text + struct.pack("<II", len(blob), 0x004E4942) + blob
